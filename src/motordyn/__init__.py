@@ -1,0 +1,19 @@
+"""motordyn: Newton-Euler dynamics and Hamiltonians in the motor algebra G(3,0,1)+.
+
+Implements "Newton-Euler modeling and Hamiltonians for robot control in the geometric
+algebra" and checks every term against Pinocchio.
+
+>>> import motordyn
+>>> dyn = motordyn.load("planar_2dof", backend="ga")   # or backend="pinocchio"
+>>> dyn.mass_matrix([0.1, 0.2]).shape
+(2, 2)
+"""
+
+from . import algebra
+from .dynamics import Dynamics, SingularMassMatrixError
+from .robots import BUNDLED, load, resolve
+from .urdf import RobotModel, URDFError, read_urdf
+
+__all__ = ["algebra", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
+           "RobotModel", "URDFError", "read_urdf"]
+__version__ = "0.1.0"
