@@ -9,11 +9,11 @@ algebra" and checks every term against Pinocchio.
 (2, 2)
 """
 
-from . import algebra
+from . import algebra, consistency
 from .dynamics import Dynamics, SingularMassMatrixError
 from .robots import BUNDLED, load, resolve
 from .urdf import RobotModel, URDFError, read_urdf
 
-__all__ = ["algebra", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
+__all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
            "RobotModel", "URDFError", "read_urdf"]
 __version__ = "0.1.0"

@@ -9,7 +9,6 @@ components; it passes when that is at most ``tol`` (default 1e-9).
 from __future__ import annotations
 
 import json
-import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -111,9 +110,7 @@ def compare(source, states=20, seed=0, tol=TOLERANCE):
     """
     if states < 1:
         raise ValueError(f"states: expected a positive number of states, got {states}")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")           # mimic / CAD-inertia warnings: shown by load()
-        ga, pin = load(source, "ga"), load(source, "pinocchio")
+    ga, pin = load(source, "ga"), load(source, "pinocchio")
     q, v, a, tau = random_states(ga.n, states, seed)
     p = pin.momenta(q, v)
     C = pin.coriolis_matrix(q, v)

@@ -31,7 +31,7 @@ def _erd_path(name):
     if getattr(L, "free_flyer", False):
         raise ValueError(f"{name!r}: a floating-base robot; motordyn models fixed-base trees")
     rel = os.path.join(*parts)
-    return Path(getModelPath(rel)) / rel
+    return (Path(getModelPath(rel)) / rel).resolve()
 
 
 def resolve(source):
