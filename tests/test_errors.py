@@ -1,0 +1,218 @@
+"""Refused inputs: URDF errors name the file, the element and the reason; interface errors
+name the argument; a singular mass matrix is refused with the configuration."""
+import re
+from functools import partial
+
+import numpy as np
+import pytest
+
+import motordyn
+from motordyn import SingularMassMatrixError, URDFError, read_urdf
+
+BACKENDS = ("ga", "pinocchio")
+LOADERS = {"read_urdf": read_urdf,
+           "load-ga": partial(motordyn.load, backend="ga"),
+           "load-pinocchio": partial(motordyn.load, backend="pinocchio")}
+loaders = pytest.mark.parametrize("loader", LOADERS.values(), ids=LOADERS.keys())
+
+# ------------------------------------------------------------------ URDF snippets
+INERTIA = 'ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"'
+
+
+def robot(*elements):
+    return f'<robot name="t">{"".join(elements)}</robot>'
+
+
+def link(name, mass='value="1"', inertia=INERTIA):
+    return (f'<link name="{name}"><inertial><mass {mass}/><inertia {inertia}/>'
+            "</inertial></link>")
+
+
+def joint(name, parent, child, kind='type="continuous"', inner=""):
+    return (f'<joint name="{name}" {kind}><parent link="{parent}"/>'
+            f'<child link="{child}"/>{inner}</joint>')
+
+
+def write(tmp_path, text):
+    path = tmp_path / "robot.urdf"
+    path.write_text(text)
+    return path
+
+
+def message(path, element, reason):
+    """Regex of ``"<file>: <element>: ... <reason>"``."""
+    return f"^{re.escape(str(path))}: {element}: .*{reason}"
+
+
+def one_joint(inner="", kind='type="continuous"', **child):
+    return robot('<link name="l1"/>', link("l2", **child), joint("j1", "l1", "l2", kind, inner))
+
+
+ENTITIES = '<!ENTITY lol0 "lol">' + "".join(
+    f'<!ENTITY lol{k} "{f"&lol{k - 1};" * 10}">' for k in range(1, 10))
+BOMB = f'<?xml version="1.0"?><!DOCTYPE robot [{ENTITIES}]><robot name="&lol9;"/>'
+
+REFUSED = {  # id: (document, element, reason)
+    "floating": (one_joint(kind='type="floating"'), "joint 'j1'",
+                 "joint type 'floating' is not supported"),
+    "planar": (one_joint(kind='type="planar"'), "joint 'j1'",
+               "joint type 'planar' is not supported"),
+    "unknown-type": (one_joint(kind='type="ball"'), "joint 'j1'", "unknown joint type 'ball'"),
+    "malformed-xml": ('<robot name="t"><link name="l1"></robot>', "malformed XML",
+                      r"mismatched tag: line 1"),
+    "root-not-robot": ('<sdf><link name="l1"/></sdf>', "<sdf>", "root element is not <robot>"),
+    "joint-without-type": (one_joint(kind=""), "joint 'j1'", "missing required attribute 'type'"),
+    "mass-without-value": (one_joint(mass=""), "link 'l2'/inertial/mass",
+                           "missing required attribute 'value'"),
+    "inertia-without-izz": (one_joint(inertia=INERTIA.replace('izz="1"', "")),
+                            "link 'l2'/inertial/inertia", "missing required attribute 'izz'"),
+    "link-without-name": (robot('<link name="l1"/>', "<link/>"), "<link>",
+                          "missing required attribute 'name'"),
+    "xyz-not-number": (one_joint('<origin xyz="0 a 0"/>'), "joint 'j1'/origin",
+                       "xyz='0 a 0' is not a list of 3 numbers"),
+    "mass-not-number": (one_joint(mass='value="heavy"'), "link 'l2'/inertial/mass",
+                        "value='heavy' is not a list of 1 numbers"),
+    "xyz-two-numbers": (one_joint('<axis xyz="0 1"/>'), "joint 'j1'/axis",
+                        "xyz='0 1' is not a list of 3 finite numbers"),
+    "xyz-nan": (one_joint('<origin xyz="0 nan 0"/>'), "joint 'j1'/origin",
+                "xyz='0 nan 0' is not a list of 3 finite numbers"),
+    "mass-empty": (one_joint(mass='value=""'), "link 'l2'/inertial/mass", "value=''.*number"),
+    "axis-empty": (one_joint('<axis xyz=""/>'), "joint 'j1'/axis", "xyz=''.*number"),
+    "unknown-link": (robot('<link name="l1"/>', joint("j1", "l1", "l9")), "joint 'j1'/child",
+                     "unknown link 'l9'"),
+    "two-parents": (robot('<link name="l1"/>', '<link name="l2"/>', link("l3"),
+                          joint("j1", "l1", "l3"), joint("j2", "l2", "l3")),
+                    "joint 'j2'", "link 'l3' has two parents"),
+    "cycle": (robot(link("l1"), link("l2"), joint("j1", "l1", "l2"), joint("j2", "l2", "l1")),
+              "<robot>", "every link has a parent: a cycle"),
+    "detached-cycle": (robot('<link name="l1"/>', link("l2"), link("l3"),
+                             joint("j1", "l2", "l3"), joint("j2", "l3", "l2")),
+                       "link 'l2'", r"not reachable from the root \(a cycle\)"),
+    "negative-mass": (one_joint(mass='value="-1"'), "link 'l2'/inertial/mass", "negative mass -1"),
+    "inertia-not-psd": (one_joint(inertia=INERTIA.replace('ixx="1"', 'ixx="-1"')),
+                        "link 'l2'/inertial/inertia", "not positive semi-definite"),
+    "zero-axis": (one_joint('<axis xyz="0 0 0"/>'), "joint 'j1'/axis", "zero axis"),
+    "entity-bomb": (BOMB, "refused unsafe XML", "Entit"),
+}
+
+
+@loaders
+@pytest.mark.parametrize("text, element, reason", REFUSED.values(), ids=REFUSED.keys())
+def test_refused_urdf(tmp_path, loader, text, element, reason):
+    path = write(tmp_path, text)
+    with pytest.raises(URDFError, match=message(path, element, reason)):
+        loader(path)
+
+
+@loaders
+def test_missing_file(tmp_path, loader):
+    path = tmp_path / "missing.urdf"
+    with pytest.raises(URDFError, match=f"^{re.escape(str(path))}: .*[Nn]o such"):
+        loader(path)
+
+
+@loaders
+def test_triangle_inequality_warns(tmp_path, loader):
+    path = write(tmp_path, one_joint(inertia='ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="1"'))
+    with pytest.warns(UserWarning, match=message(path, "link 'l2'/inertial/inertia",
+                                                 "triangle inequality")):
+        assert loader(path).n == 1
+
+
+MIMIC = robot('<link name="l1"/>', link("l2"), link("l3"), joint("j1", "l1", "l2"),
+              joint("j2", "l2", "l3", inner='<mimic joint="j1"/>'))
+
+
+@loaders
+def test_mimic_warns_and_loads_independent_joint(tmp_path, loader):
+    path = write(tmp_path, MIMIC)
+    with pytest.warns(UserWarning, match=f"^{re.escape(str(path))}: mimic joints .*j2"):
+        assert loader(path).n == 2
+
+
+@loaders
+def test_mimic_refused_on_request(tmp_path, loader):
+    path = write(tmp_path, MIMIC)
+    with pytest.raises(URDFError, match=message(path, "joint 'j2'", "mimic joints refused")):
+        loader(path, mimic="error")
+
+
+# ------------------------------------------------------------------ interface errors
+@pytest.fixture(scope="module", params=BACKENDS)
+def planar(request):
+    return motordyn.load("planar_2dof", backend=request.param)
+
+
+@pytest.fixture(scope="module", params=BACKENDS)
+def spherical(request):
+    return motordyn.load("spherical_4dof", backend=request.param)
+
+
+ARGS = [("inverse_dynamics", ("q", "v", "a")), ("forward_dynamics", ("q", "v", "tau")),
+        ("velocities", ("q", "p")), ("mass_matrix", ("q",))]
+METHOD_ARG = [(m, names, arg) for m, names in ARGS for arg in names]
+method_arg = pytest.mark.parametrize("method, names, arg", METHOD_ARG,
+                                     ids=[f"{m}-{a}" for m, _, a in METHOD_ARG])
+GOOD = np.array([0.3, -0.2])
+
+
+@method_arg
+@pytest.mark.parametrize("shape", [(3,), (2, 3), (1, 2, 2)])
+def test_wrong_shape(planar, method, names, arg, shape):
+    kwargs = {name: GOOD for name in names} | {arg: np.zeros(shape)}
+    with pytest.raises(ValueError, match=f"^{arg}: expected shape " + re.escape("(2,) or (B, 2)")):
+        getattr(planar, method)(**kwargs)
+
+
+@method_arg
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_not_finite(planar, method, names, arg, bad):
+    kwargs = {name: GOOD for name in names} | {arg: np.array([0.1, bad])}
+    with pytest.raises(ValueError, match=f"^{arg}: contains NaN or inf"):
+        getattr(planar, method)(**kwargs)
+
+
+def test_mismatched_batch(planar):
+    with pytest.raises(ValueError, match="^v: batch size 4 does not match 3"):
+        planar.inverse_dynamics(np.zeros((3, 2)), np.zeros((4, 2)), GOOD)
+
+
+def reported_configuration(msg):
+    return np.array(re.search(r"q = \[([^\]]*)\]", msg).group(1).split(), dtype=float)
+
+
+SINGULAR = [[0.3, 0.0, 0.2, 0.5], [1.0, 0.0, 1.0, 1.0], [0.5, 0.0, 0.5, 1.0], [0.0, 0.0, 0.0, 1.0],
+            [0.3, 0.4, 0.2, 0.0]]
+SOLVES = ["forward_dynamics", "velocities"]
+
+
+def solve(dyn, method, q):
+    rest = [np.ones_like(q)] * (2 if method == "forward_dynamics" else 1)
+    return getattr(dyn, method)(q, *rest)
+
+
+@pytest.mark.parametrize("method", SOLVES)
+@pytest.mark.parametrize("q", SINGULAR)
+def test_singular_mass_matrix(spherical, method, q):
+    with pytest.raises(SingularMassMatrixError, match="mass matrix singular") as err:
+        solve(spherical, method, np.array(q))
+    assert isinstance(err.value, ValueError)
+    np.testing.assert_allclose(reported_configuration(str(err.value)), q)
+
+
+@pytest.mark.parametrize("method", SOLVES)
+def test_singular_mass_matrix_names_batch_index(spherical, method):
+    Q = np.array([[0.3, 0.4, 0.2, 0.5], SINGULAR[0], [0.1, 0.7, -0.2, 0.5]])
+    with pytest.raises(SingularMassMatrixError, match=r"\(batch index 1\)") as err:
+        solve(spherical, method, Q)
+    np.testing.assert_allclose(reported_configuration(str(err.value)), SINGULAR[0])
+
+
+def test_unknown_robot():
+    with pytest.raises(ValueError, match="no_such_robot"):
+        motordyn.load("no_such_robot")
+
+
+def test_unknown_backend():
+    with pytest.raises(ValueError, match="^backend: .*'matlab'"):
+        motordyn.load("planar_2dof", backend="matlab")
