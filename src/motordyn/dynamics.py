@@ -21,6 +21,14 @@ class SingularMassMatrixError(np.linalg.LinAlgError, ValueError):
     """The mass matrix is singular or too ill-conditioned to solve at a configuration."""
 
 
+def _positive_definite(M):
+    try:
+        np.linalg.cholesky(M)
+        return True
+    except np.linalg.LinAlgError:
+        return False
+
+
 class Dynamics:
     """Rigid-body dynamics of a fixed-base robot (article Sections 4-6).
 
@@ -218,8 +226,8 @@ class Dynamics:
             L = np.linalg.cholesky(M)
             d = np.diagonal(L, axis1=-2, axis2=-1)
             bad = (d.min(-1) <= 0) | ((d.max(-1) / d.min(-1)) ** 2 > MAX_CONDITION)
-        except np.linalg.LinAlgError:
-            bad = np.linalg.eigvalsh(M)[..., 0] <= 0
+        except np.linalg.LinAlgError:       # error path only: find the states that failed
+            bad = np.array([not _positive_definite(m) for m in M])
         if np.any(bad):
             k = int(np.argmax(bad))
             raise SingularMassMatrixError(

@@ -53,7 +53,8 @@ def resolve(source):
     p = Path(s)
     if p.suffix.lower() == ".urdf" or p.exists():
         if not p.is_file():
-            raise ValueError(f"{s}: no such URDF file")
+            from .urdf import URDFError
+            raise URDFError(f"{s}: cannot read file: no such URDF file")
         return p
     found = _erd_path(s)
     if found is None:

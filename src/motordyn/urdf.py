@@ -125,7 +125,7 @@ class _Reader:
 
     def floats(self, el, key, where, count, default=None):
         text = self.attr(el, key, where, None if default is None else "")
-        if text == "":
+        if text == "" and default is not None:
             return np.array(default, dtype=float)
         try:
             vals = np.array([float(x) for x in text.split()])
@@ -260,6 +260,8 @@ def read_urdf(path, *, mimic="warn", gravity=(0.0, 0.0, -STANDARD_GRAVITY)):
         child_of[ends[1]] = (name, len(joints))
         joints.append(dict(name=name, kind=kind, parent=ends[0], child=ends[1],
                            H=rd.origin(el, where), axis=axis, lo=lo, hi=hi, mimic=is_mimic))
+    if not links:
+        rd.fail("<robot>", "no <link> elements")
     roots = [name for name in links if name not in child_of]
     if len(roots) != 1:
         rd.fail("<robot>", f"expected one root link, found {len(roots)} "
@@ -268,7 +270,8 @@ def read_urdf(path, *, mimic="warn", gravity=(0.0, 0.0, -STANDARD_GRAVITY)):
     if mimics and mimic == "error":
         rd.fail(f"joint '{mimics[0]}'", "mimic joints refused (mimic='error'): " + ", ".join(mimics))
     if mimics:
-        warnings.warn(f"{path}: mimic joints loaded as independent joints: {', '.join(mimics)}",
+        warnings.warn(f"{path}: mimic joints loaded as independent joints: "
+                      + ", ".join(f"joint '{m}'" for m in mimics),
                       stacklevel=2)
     return _build(rd, root.get("name", path.stem), links, joints, roots[0], gravity)
 
