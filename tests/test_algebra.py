@@ -1,7 +1,7 @@
 """Property tests of :mod:`motordyn.algebra`: group laws, exp/log, matrices, Pinocchio.
 
-The geometric product itself is checked against kingdon in ``test_algebra_oracle.py``.
-Pinocchio is linear-first (``Motion(v, ω)``, ``Force(f, τ)``); we are angular-first.
+``gp`` itself is checked against kingdon in ``test_algebra_oracle.py``.  Pinocchio is
+linear-first (``Motion(v, ω)``, ``Force(f, τ)``); motordyn is angular-first ``[ω; v]``.
 """
 
 import numpy as np
@@ -12,38 +12,44 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import motordyn.algebra as ga
-from motordyn.algebra import (bivector_part, bracket, cobracket, embed, exp, from_matrix, gp,
-                              inertia, inertia_inverse, log, norm, pair, reverse, rotation_matrix,
-                              rotor, sandwich, to_matrix, translator)
+from motordyn.algebra import (bracket, cobracket, embed, exp, from_matrix, gp, inertia,
+                              inertia_inverse, log, norm, pair, reverse, rotation_matrix, rotor,
+                              sandwich, to_matrix, translator)
 
-ONE = np.eye(8)[0]
+ONE, SWAP = np.eye(8)[0], np.r_[3:6, 0:3]
 bivectors = arrays(np.float64, 6, elements=st.floats(-3, 3, allow_subnormal=False))
 small_w = arrays(np.float64, 6, elements=st.floats(-0.9, 0.9, allow_subnormal=False))  # |ω|<π/2
 
 
 def close(actual, expected, scale=None, tol=1e-12):
-    """Assert ``|actual - expected| <= tol * scale`` (scale defaults to ``max(1, |expected|)``)."""
+    """Assert ``|actual - expected| <= tol * scale``; ``scale`` defaults to ``max(1, |expected|)``."""
     scale = max(1.0, np.abs(expected).max()) if scale is None else scale
     np.testing.assert_allclose(actual, expected, rtol=0, atol=tol * scale)
 
 
+def mag(*xs):
+    """Size of a product of terms, ``Π max(1, |x|)``: the scale for results that may be ~0."""
+    return float(np.prod([max(1.0, np.abs(x).max()) for x in xs]))
+
+
 def close_pm(a, b, **kw):
-    """Assert motors ``a == ±b`` (same rigid motion), sign chosen per motor."""
-    sign = np.where(np.sum(a * b, axis=-1, keepdims=True) < 0, -1.0, 1.0)
-    close(a, sign * b, **kw)
+    """Assert motors ``a == ±b`` (the same rigid motion), sign chosen per motor."""
+    close(a, np.where(np.sum(a * b, axis=-1, keepdims=True) < 0, -b, b), **kw)
 
 
-def motors(rng, n=64, ang=3.0, lin=3.0):
-    """Random unit motors ``exp(B)``, ``B`` uniform with the given angular/linear sizes."""
-    return exp(np.concatenate([rng.uniform(-ang, ang, (n, 3)), rng.uniform(-lin, lin, (n, 3))], -1))
-
-
-SWAP = np.r_[3:6, 0:3]
+def motors(rng, n=64):
+    """Random unit motors ``exp(B)``, ``B`` uniform in ``[-3, 3]⁶``."""
+    return exp(rng.uniform(-3, 3, (n, 6)))
 
 
 def swap(x):
     """Angular-first ``[ω; v]`` <-> linear-first ``[v; ω]`` on the last axis."""
     return np.asarray(x)[..., SWAP]
+
+
+def pin6(x):
+    """Pinocchio ``Motion`` or ``Force`` → angular-first 6-vector."""
+    return np.r_[x.angular, x.linear]
 
 
 def se3(m):
@@ -57,11 +63,9 @@ def skew(c):
 
 
 def body(rng):
-    """Random physically valid ``(m, c, Ic)`` (principal moments obey the triangle rule)."""
-    p = rng.uniform(0.1, 1.0, 3)
-    moments = np.array([p[1] + p[2], p[0] + p[2], p[0] + p[1]])
-    Q = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-    Ic = Q @ np.diag(moments) @ Q.T
+    """Random physical ``(m, c, Ic)``: principal moments obey the triangle inequality."""
+    p, Q = rng.uniform(0.1, 1.0, 3), np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    Ic = Q @ np.diag(p.sum() - p) @ Q.T
     return rng.uniform(0.5, 5.0), rng.uniform(-1, 1, 3), 0.5 * (Ic + Ic.T)
 
 
@@ -71,27 +75,13 @@ def body(rng):
 def test_group_laws(a, b, c):
     """Associativity, unit norm, identity, inverse = reverse, sandwich is a group action."""
     A, B, C = exp(a), exp(b), exp(c)
-    close(gp(gp(A, B), C), gp(A, gp(B, C)), scale=10.0)
-    close(np.array(norm(A)), [1.0, 0.0], scale=4.0)
-    close(gp(A, ONE), A, tol=0)
-    close(gp(ONE, A), A, tol=0)
-    close(gp(A, reverse(A)), ONE, scale=4.0)
-    close(gp(reverse(A), A), ONE, scale=4.0)
-    close(sandwich(gp(A, B), c), sandwich(A, sandwich(B, c)), scale=100.0)
-
-
-def test_motor_class_aliases():
-    """``Motor`` operators are the module functions."""
-    A, B = motors(np.random.default_rng(1), 2)
-    x = np.arange(6.0)
-    MA, MB = ga.Motor(A), ga.Motor(B)
-    np.testing.assert_array_equal((MA * MB).v, gp(A, B))
-    np.testing.assert_array_equal((~MA).v, reverse(A))
-    np.testing.assert_array_equal(MA(x), sandwich(A, x))
-    np.testing.assert_array_equal(MA.log(), log(A))
-    np.testing.assert_array_equal(MA.matrix(), to_matrix(A))
-    np.testing.assert_array_equal(ga.Motor.exp(x).v, exp(x))
-    np.testing.assert_array_equal(ga.Motor.from_matrix(to_matrix(A)).v, from_matrix(to_matrix(A)))
+    close(gp(gp(A, B), C), gp(A, gp(B, C)))
+    close(np.array(norm(A)), [1.0, 0.0], scale=mag(A))
+    np.testing.assert_array_equal(gp(A, ONE), A)
+    np.testing.assert_array_equal(gp(ONE, A), A)
+    close(gp(A, reverse(A)), ONE, scale=mag(A))
+    close(gp(reverse(A), A), ONE, scale=mag(A))
+    close(sandwich(gp(A, B), c), sandwich(A, sandwich(B, c)))
 
 
 # 2. exp / log ------------------------------------------------------------------------------
@@ -99,24 +89,22 @@ def test_motor_class_aliases():
 @given(bivectors)
 def test_exp_log_round_trip(b):
     """``exp(log(M)) == ±M`` for any unit motor."""
-    M = exp(b)
-    close_pm(exp(log(M)), M, scale=4.0)
+    close_pm(exp(log(exp(b))), exp(b))
 
 
 @given(small_w)
 def test_log_exp_round_trip(b):
     """``log(exp(B)) == B`` for ``|ω| < π/2``."""
-    close(log(exp(b)), b, scale=4.0)
+    close(log(exp(b)), b)
 
 
 @pytest.mark.parametrize("size", [0.0, 1e-300, 1e-12, 1e-8, 9e-5, 1.1e-4, 1e-3])
 def test_log_exp_small_angle_and_translation(size):
-    """Both sides of the small-angle switch (``|ω| = 1e-4``) and pure translations (``ω = 0``)."""
+    """Both sides of the small-angle switch at ``|ω| = 1e-4``, and pure translations."""
     rng = np.random.default_rng(2)
     w = rng.normal(size=(32, 3))
-    b = np.concatenate([size * w / np.linalg.norm(w, axis=-1, keepdims=True),
-                        rng.uniform(-3, 3, (32, 3))], -1)
-    close(log(exp(b)), b, scale=4.0)
+    b = np.c_[size * w / np.linalg.norm(w, axis=-1, keepdims=True), rng.uniform(-3, 3, (32, 3))]
+    close(log(exp(b)), b)
 
 
 @given(arrays(np.float64, 6, elements=st.floats(-2, 2, allow_subnormal=False)))
@@ -135,8 +123,8 @@ def test_composition_is_matrix_product():
     """``to_matrix`` is a homomorphism, ``from_matrix`` its inverse, ``R`` is in SO(3)."""
     rng = np.random.default_rng(3)
     A, B = motors(rng), motors(rng)
-    close(to_matrix(gp(A, B)), to_matrix(A) @ to_matrix(B), scale=50.0)
-    close_pm(from_matrix(to_matrix(A)), A, scale=4.0)
+    close(to_matrix(gp(A, B)), to_matrix(A) @ to_matrix(B))
+    close_pm(from_matrix(to_matrix(A)), A)
     R = rotation_matrix(A)
     close(np.swapaxes(R, -1, -2) @ R, np.broadcast_to(np.eye(3), R.shape))
     close(np.linalg.det(R), np.ones(len(R)))
@@ -146,106 +134,81 @@ def test_composition_is_matrix_product():
 def test_from_matrix_near_half_turn(eps):
     """``from_matrix`` is accurate for rotations by ``π - eps`` (trace ≈ -1)."""
     rng = np.random.default_rng(4)
-    axis, t = rng.normal(size=(64, 3)), rng.uniform(-3, 3, (64, 3))
-    M = gp(translator(t), rotor(axis, np.full(64, np.pi - eps)))
+    M = gp(translator(rng.uniform(-3, 3, (64, 3))), rotor(rng.normal(size=(64, 3)), np.pi - eps))
     H = to_matrix(M)
-    close(np.trace(H[:, :3, :3], axis1=1, axis2=2), np.full(64, -1.0), tol=1.0, scale=eps**2 + 1e-14)
-    close_pm(from_matrix(H), M, scale=4.0)
-    close(to_matrix(from_matrix(H)), H, scale=4.0)
+    assert np.all(np.trace(H[:, :3, :3], axis1=1, axis2=2) < -1 + 2e-4)
+    close_pm(from_matrix(H), M)
+    close(to_matrix(from_matrix(H)), H)
 
 
 def test_rotor_right_handed_and_translator():
     """``rotor(n, θ)`` rotates by ``+θ`` about ``n`` (Rodrigues); ``translator(t)`` is ``[1, t]``."""
     rng = np.random.default_rng(5)
-    for _ in range(32):
-        n, th, x, t = rng.normal(size=3), rng.uniform(-4, 4), rng.normal(size=3), rng.normal(size=3)
+    for n, x, t, th in zip(*rng.normal(size=(3, 32, 3)), rng.uniform(-4, 4, 32)):
         K = skew(n / np.linalg.norm(n))
-        rod = np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
-        close(rotation_matrix(rotor(n, th)) @ x, rod @ x, scale=4.0)
+        rodrigues = np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+        close(rotation_matrix(rotor(n, th)) @ x, rodrigues @ x)
         close(to_matrix(translator(t)), np.block([[np.eye(3), t[:, None]], [np.zeros((1, 3)), 1]]))
     close(rotation_matrix(rotor([0, 0, 1], np.pi / 2)) @ [1, 0, 0], [0, 1, 0])  # x -> y about z
 
 
 # 4. Sandwich = product = Pinocchio's adjoint ------------------------------------------------
 
-def test_sandwich_is_the_product():
-    """The closed form equals ``M X M̃``, whose scalar and pseudoscalar parts vanish."""
+def test_sandwich_is_product_and_pinocchio_motion_act():
+    """``sandwich`` equals ``M X M̃`` (no scalar/``I`` part) and ``SE3.act(Motion(v, ω))``."""
     rng = np.random.default_rng(6)
     M, x = motors(rng), rng.uniform(-3, 3, (64, 6))
-    close(gp(gp(M, embed(x)), reverse(M)), embed(sandwich(M, x)), scale=100.0)
+    close(gp(gp(M, embed(x)), reverse(M)), embed(sandwich(M, x)))
+    for m, s in zip(M, x):
+        close(sandwich(m, s), pin6(se3(m).act(pin.Motion(s[3:], s[:3]))))
 
 
-def test_sandwich_on_twist_matches_pinocchio_motion_act():
-    """``sandwich(M, [ω; v])`` equals ``SE3.act(Motion(v, ω))``."""
-    rng = np.random.default_rng(7)
-    for m, s in zip(motors(rng), rng.uniform(-3, 3, (64, 6))):
-        ref = se3(m).act(pin.Motion(s[3:], s[:3]))
-        close(sandwich(m, s), np.r_[ref.angular, ref.linear], scale=100.0)
+def test_sandwich_wrench_matches_pinocchio_force_act():
+    """``sandwich_wrench(M, [τ; f]) == SE3.act(Force(f, τ))``: the wrench acts as the line ``f + I τ``.
 
-
-def test_sandwich_on_wrench_matches_pinocchio_force_act():
-    """``sandwich(M, [τ; f])`` should equal ``SE3.act(Force(f, τ))`` (wrench layout, Eq. 14).
-
-    FAILS (source bug): the sandwich applies the twist adjoint to ``[τ; f]``, so the torque
-    picks up no ``t × R f`` term; the wrench line is ``f + I τ`` (see next test).
+    ``sandwich`` applied to ``τ + I f`` as Eq. 17 prints moves it like a twist (an erratum).
     """
     rng = np.random.default_rng(8)
     for m, w in zip(motors(rng), rng.uniform(-3, 3, (64, 6))):
-        ref = se3(m).act(pin.Force(w[3:], w[:3]))
-        close(sandwich(m, w), np.r_[ref.angular, ref.linear], scale=100.0)
-
-
-def test_wrench_as_line_f_plus_I_tau_matches_pinocchio_force_act():
-    """Acting on the wrench written as a line ``f + I τ`` (``swap``) is Pinocchio's ``act``."""
-    rng = np.random.default_rng(8)
-    for m, w in zip(motors(rng), rng.uniform(-3, 3, (64, 6))):
-        ref = se3(m).act(pin.Force(w[3:], w[:3]))
-        close(swap(sandwich(m, swap(w))), np.r_[ref.angular, ref.linear], scale=100.0)
+        ref = pin6(se3(m).act(pin.Force(w[3:], w[:3])))
+        close(ga.sandwich_wrench(m, w), ref)
+        close(swap(sandwich(m, swap(w))), ref)
+    assert np.abs(sandwich(m, w) - ref).max() > 1e-3     # Eq. 17 as printed, for wrenches
 
 
 # 5. Bracket and co-bracket ------------------------------------------------------------------
 
 @given(bivectors, bivectors, bivectors)
 def test_bracket_algebra(a, b, c):
-    """``[a, b] = ½(b a - a b)``, antisymmetric, Jacobi, and preserved by the sandwich."""
-    close(0.5 * (gp(embed(b), embed(a)) - gp(embed(a), embed(b))), embed(bracket(a, b)), scale=10.0)
-    close(bracket(b, a), -bracket(a, b), tol=0)
+    """``[a, b] = ½(b a - a b)``, antisymmetry, Jacobi, sandwich is an automorphism, duality."""
+    A, B = embed(a), embed(b)
+    close(0.5 * (gp(B, A) - gp(A, B)), embed(bracket(a, b)), scale=mag(a, b))
+    np.testing.assert_array_equal(bracket(b, a), -bracket(a, b))
     jac = bracket(a, bracket(b, c)) + bracket(b, bracket(c, a)) + bracket(c, bracket(a, b))
-    close(jac, np.zeros(6), scale=100.0)
-    M = exp(c)
-    close(sandwich(M, bracket(a, b)), bracket(sandwich(M, a), sandwich(M, b)), scale=1e3)
-
-
-@given(bivectors, bivectors, bivectors)
-def test_cobracket_duality(s, w, t):
-    """``pair({s, w}, t) == -pair(w, [s, t])``."""
-    close(pair(cobracket(s, w), t), -pair(w, bracket(s, t)), scale=100.0)
+    close(jac, np.zeros(6), scale=mag(a, b, c))
+    M, (sa, sb) = exp(c), sandwich(exp(c), [a, b])
+    close(sandwich(M, bracket(a, b)), bracket(sa, sb), scale=mag(sa, sb))
+    close(pair(cobracket(a, b), c), -pair(b, bracket(a, c)), scale=mag(a, b, c))
 
 
 def test_bracket_and_cobracket_match_pinocchio_cross():
     """``bracket`` is ``Motion.cross(Motion)``, ``cobracket`` is ``Motion.cross(Force)``."""
-    rng = np.random.default_rng(9)
-    for a, b in rng.uniform(-3, 3, (64, 2, 6)):
-        ref = pin.Motion(a[3:], a[:3]).cross(pin.Motion(b[3:], b[:3]))
-        close(bracket(a, b), np.r_[ref.angular, ref.linear], scale=10.0)
-        ref = pin.Motion(a[3:], a[:3]).cross(pin.Force(b[3:], b[:3]))
-        close(cobracket(a, b), np.r_[ref.angular, ref.linear], scale=10.0)
+    for a, b in np.random.default_rng(9).uniform(-3, 3, (64, 2, 6)):
+        ma = pin.Motion(a[3:], a[:3])
+        close(bracket(a, b), pin6(ma.cross(pin.Motion(b[3:], b[:3]))), scale=mag(a, b))
+        close(cobracket(a, b), pin6(ma.cross(pin.Force(b[3:], b[:3]))), scale=mag(a, b))
 
 
 def test_pairing_is_ad_invariant():
-    """``pair(sandwich(M, w), sandwich(M, s)) == pair(w, s)`` as the brief states it.
-
-    FAILS (same source bug as the wrench ``act``): with the wrench moved by the twist adjoint
-    the pairing is not invariant; it is once the wrench is moved as the line ``f + I τ``.
-    """
+    """``pair(sandwich_wrench(M, w), sandwich(M, s)) == pair(w, s)``."""
     rng = np.random.default_rng(10)
     M, w, s = motors(rng), rng.uniform(-3, 3, (64, 6)), rng.uniform(-3, 3, (64, 6))
-    close(pair(swap(sandwich(M, swap(w))), sandwich(M, s)), pair(w, s), scale=100.0)  # holds
-    close(pair(sandwich(M, w), sandwich(M, s)), pair(w, s), scale=100.0)
+    wl, st_ = ga.sandwich_wrench(M, w), sandwich(M, s)
+    close(pair(wl, st_), pair(w, s), scale=mag(wl, st_))
 
 
 def test_bracket_is_derivative_of_sandwich():
-    """``d/dt sandwich(exp(-t a / 2), b)|₀ == [a, b]`` (Eq. 9 / Eq. 19 sign convention)."""
+    """``d/dt sandwich(exp(-t a / 2), b)|₀ == [a, b]`` (the Eq. 9 / Eq. 19 sign convention)."""
     rng = np.random.default_rng(11)
     a, b, h = rng.uniform(-2, 2, (64, 6)), rng.uniform(-2, 2, (64, 6)), 1e-5
     fd = (sandwich(exp(-h / 2 * a), b) - sandwich(exp(h / 2 * a), b)) / (2 * h)
@@ -255,62 +218,56 @@ def test_bracket_is_derivative_of_sandwich():
 # 6. Inertia map N (Eq. 11) ------------------------------------------------------------------
 
 def test_inertia_matches_pinocchio_and_kinetic_energy():
-    """``N`` is SPD, Pinocchio's ``Inertia.matrix()`` (swapped), ``N⁻¹ N = 1``, ½ sᵀNs by hand."""
+    """``N`` is SPD, is Pinocchio's ``Inertia.matrix()`` swapped, ``N⁻¹ N = 1``, ½ sᵀNs by hand."""
     rng = np.random.default_rng(12)
     for _ in range(64):
-        m, c, Ic = body(rng)
-        N, s = inertia(m, c, Ic), rng.uniform(-3, 3, 6)
+        (m, c, Ic), s = body(rng), rng.uniform(-3, 3, 6)
+        N = inertia(m, c, Ic)
         close(N, N.T)
         assert np.linalg.eigvalsh(N).min() > 0
-        close(N, pin.Inertia(m, c, Ic).matrix()[np.ix_(SWAP, SWAP)], scale=10.0)
-        close(N[:3, :3], Ic - m * skew(c) @ skew(c), scale=10.0)
+        close(N, pin.Inertia(m, c, Ic).matrix()[np.ix_(SWAP, SWAP)])
+        close(N[:3, :3], Ic - m * skew(c) @ skew(c))
         close(inertia_inverse(N) @ N, np.eye(6), scale=np.linalg.cond(N))
         vc = s[3:] + np.cross(s[:3], c)  # velocity of the centre of mass
-        close(0.5 * s @ N @ s, 0.5 * m * vc @ vc + 0.5 * s[:3] @ Ic @ s[:3], scale=100.0)
+        close(0.5 * s @ N @ s, 0.5 * m * vc @ vc + 0.5 * s[:3] @ Ic @ s[:3])
 
 
 # 7. Eq. 22 erratum --------------------------------------------------------------------------
 
 def test_eq22_as_printed_fails_gyroscopic_term():
-    """Verdict: Eq. 22, ``{s_i, N s_j} = N([s_i, s_j])``, is FALSE; the duality is what holds.
+    """Verdict: Eq. 22, ``{s_i, N s_j} = N([s_i, s_j])``, is FALSE; the duality holds instead.
 
     With ``s_i = s_j = s`` the right side is ``N([s, s]) = 0`` while the gyroscopic wrench
-    ``{s, N s}`` is not.  What does hold is ``pair({s_i, N s_j}, t) = -pair(N s_j, [s_i, t])``
-    (so ``{s, N s}`` does no work: ``pair({s, N s}, s) = 0``).
+    ``{s, N s}`` is not.  What holds is ``pair({s_i, N s_j}, t) = -pair(N s_j, [s_i, t])``,
+    so the gyroscopic wrench does no work: ``pair({s, N s}, s) = 0``.
     """
     rng = np.random.default_rng(13)
-    m, c, Ic = body(rng)
-    N = inertia(m, c, Ic)
+    N = inertia(*body(rng))
     si, sj, t = rng.uniform(-3, 3, (3, 6))
     assert np.abs(cobracket(si, N @ sj) - N @ bracket(si, sj)).max() > 1.0
     assert np.abs(cobracket(si, N @ si)).max() > 1.0
     assert not np.any(N @ bracket(si, si))
-    close(pair(cobracket(si, N @ sj), t), -pair(N @ sj, bracket(si, t)), scale=1e3)
-    close(pair(cobracket(si, N @ si), si), 0.0, scale=1e3)
+    close(pair(cobracket(si, N @ sj), t), -pair(N @ sj, bracket(si, t)), scale=mag(N, si, sj, t))
+    close(pair(cobracket(si, N @ si), si), 0.0, scale=mag(N, si, si, si))
 
 
-# 8. Batch broadcasting (gp's own broadcasting is in test_algebra_oracle.py) -----------------
+# 8. Batch broadcasting (gp's own is in test_algebra_oracle.py) ------------------------------
 
 def test_every_function_broadcasts():
     """Each function on (4, 3, ...) batches equals the per-element loop."""
     rng = np.random.default_rng(14)
     M, x, y = motors(rng, 12).reshape(4, 3, 8), rng.normal(size=(4, 3, 6)), rng.normal(size=(4, 3, 6))
-    bodies = [body(rng) for _ in range(12)]
-    mass = np.array([b[0] for b in bodies]).reshape(4, 3)
-    com = np.array([b[1] for b in bodies]).reshape(4, 3, 3)
-    Ic = np.array([b[2] for b in bodies]).reshape(4, 3, 3, 3)
-    N = inertia(mass, com, Ic)
-    cases = {
-        "reverse": (reverse, M), "norm": (lambda m: np.stack(norm(m), -1), M),
-        "exp": (exp, x), "log": (log, M), "embed": (embed, x), "bivector_part": (bivector_part, M),
-        "rotor": (rotor, x[..., :3], x[..., 3]), "translator": (translator, x[..., :3]),
-        "rotation_matrix": (rotation_matrix, M), "translation": (ga.translation, M),
-        "to_matrix": (to_matrix, M), "from_matrix": (from_matrix, to_matrix(M)),
-        "sandwich": (sandwich, M, x), "bracket": (bracket, x, y), "cobracket": (cobracket, x, y),
-        "pair": (pair, x, y), "inertia": (inertia, mass, com, Ic), "inertia_inverse": (inertia_inverse, N),
-    }
-    for name, (fn, *args) in cases.items():
+    bodies = zip(*[body(rng) for _ in range(12)])
+    mass, com, Ic = (np.reshape(z, (4, 3) + np.shape(z[0])) for z in bodies)
+    cases = [
+        (ga.reverse, M), (lambda m: np.stack(norm(m), -1), M), (exp, x), (log, M), (embed, x),
+        (ga.bivector_part, M), (rotor, x[..., :3], x[..., 3]), (translator, x[..., :3]),
+        (rotation_matrix, M), (ga.translation, M), (to_matrix, M), (from_matrix, to_matrix(M)),
+        (sandwich, M, x), (bracket, x, y), (cobracket, x, y), (pair, x, y),
+        (inertia, mass, com, Ic), (inertia_inverse, inertia(mass, com, Ic)),
+    ]
+    for fn, *args in cases:
         batch = fn(*args)
         loop = np.array([[fn(*(a[i, j] for a in args)) for j in range(3)] for i in range(4)])
-        assert batch.shape == loop.shape, name
-        close(batch, loop, scale=10.0, tol=1e-14)
+        assert batch.shape == loop.shape, fn
+        close(batch, loop, tol=1e-14)

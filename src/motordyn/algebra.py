@@ -23,7 +23,7 @@ import numpy as np
 
 __all__ = [
     "gp", "reverse", "norm", "exp", "log", "sandwich", "rotor", "translator", "embed",
-    "bivector_part", "bracket", "cobracket", "pair", "inertia", "inertia_inverse",
+    "bivector_part", "sandwich_wrench", "bracket", "cobracket", "pair", "inertia", "inertia_inverse",
     "rotation_matrix", "translation", "to_matrix", "from_matrix", "Motor",
 ]
 
@@ -226,7 +226,7 @@ def from_matrix(H):
 
 
 def sandwich(m, x):
-    """Action ``M X M̃`` of a unit motor on a bivector -- line, twist or wrench (Eq. 17).
+    """Action ``M X M̃`` of a unit motor on a line or twist (Eq. 17); wrenches: :func:`sandwich_wrench`.
 
     Closed form of the product (tested equal to ``gp(gp(M, X), M̃)``):
     ``[ω; v] ↦ [R ω; R v + t × R ω]``.
@@ -245,6 +245,28 @@ def sandwich(m, x):
     w = np.einsum("...ij,...j->...i", R, x[..., :3])
     v = np.einsum("...ij,...j->...i", R, x[..., 3:]) + np.cross(t, w)
     return np.concatenate([w, v], axis=-1)
+
+
+def sandwich_wrench(m, w):
+    """Action of a unit motor on a wrench ``w = [τ; f]`` (Eq. 17, second line, corrected).
+
+    As a line, a wrench is ``f + I τ`` (force direction, then moment), so the sandwich acts
+    on the swapped 6-vector: ``[τ; f] ↦ [R τ + t × R f; R f]`` -- Pinocchio's
+    ``SE3.act(Force)``.  Applying :func:`sandwich` to ``τ + I f`` as Eq. 17 prints would
+    move the wrench like a twist (``docs/paper-audit.md``).
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+    w : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+    """
+    w = np.asarray(w, dtype=float)
+    swap = np.r_[3:6, 0:3]
+    return sandwich(m, w[..., swap])[..., swap]
 
 
 def bracket(a, b):

@@ -1,0 +1,55 @@
+"""Joint-space references ``t ↦ (q_d, q̇_d, q̈_d)`` for the controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Constant", "Sinusoid"]
+
+
+class Constant:
+    """A fixed target ``q_d`` (rad or m), with zero velocity and acceleration.
+
+    Parameters
+    ----------
+    q : array_like, shape (n,) or (B, n)
+    """
+
+    def __init__(self, q):
+        self.q = np.asarray(q, dtype=float)
+
+    def __call__(self, t):
+        """Return ``(q_d, q̇_d, q̈_d)`` at time ``t`` (s)."""
+        z = np.zeros_like(self.q)
+        return self.q, z, z
+
+    def final(self):
+        """The target the error is measured against at the end of a run."""
+        return self.q
+
+
+class Sinusoid:
+    """A smooth periodic reference ``q_d(t) = c + A ⊙ sin(ω t + φ)``, per joint.
+
+    Started from rest at ``c + A sin φ``: a smooth, non-constant trajectory whose
+    velocity and acceleration are exact.
+
+    Parameters
+    ----------
+    center, amplitude, omega, phase : array_like, shape (n,)
+        Offset (rad), amplitude (rad), angular frequency (rad/s), phase (rad).
+    """
+
+    def __init__(self, center, amplitude, omega, phase):
+        self.c, self.A, self.w, self.phi = (np.asarray(x, dtype=float)
+                                            for x in (center, amplitude, omega, phase))
+
+    def __call__(self, t):
+        """Return ``(q_d, q̇_d, q̈_d)`` at time ``t`` (s)."""
+        arg = self.w * t + self.phi
+        return (self.c + self.A * np.sin(arg), self.A * self.w * np.cos(arg),
+                -self.A * self.w**2 * np.sin(arg))
+
+    def final(self):
+        """Not a fixed target: the error is taken against ``q_d(t)`` along the run."""
+        return None

@@ -1,0 +1,263 @@
+"""Fixed-step phase-space simulation of a plant under a sampled controller.
+
+Canonical coordinates ``(q, p)`` integrate Hamilton's equations ``q̇ = ∂H/∂p``,
+``ṗ = τ + d - ∂H/∂q`` (Eqs. 34, 36, 63); joint coordinates ``(q, q̇)`` integrate
+``q̈ = M⁻¹ (τ + d - C q̇ - g)`` (Eqs. 119-120).  The controller is sampled once per control
+period and held (zero-order hold); the plant and the controller's model are separate
+:class:`~motordyn.Dynamics` objects.  A batch of ``B`` runs goes through at once.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Trajectory", "simulate", "SimulationDiverged", "INTEGRATORS", "COORDINATES"]
+
+INTEGRATORS = ("euler", "symplectic", "rk4")
+COORDINATES = ("canonical", "joint")
+
+
+class SimulationDiverged(RuntimeWarning):
+    """A run produced a non-finite state or a velocity past the bound."""
+
+
+@dataclass
+class Trajectory:
+    """A simulated run; arrays have a batch axis ``B`` (1 for a single run).
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+        Time (s).
+    q, v, p, tau, q_ref : ndarray, shape (T, B, n)
+        Joint positions (rad or m), velocities, generalized momenta, applied torques
+        (N·m or N) and the reference ``q_d(t)``.
+    H : ndarray, shape (T, B)
+        Total Hamiltonian (J), with the plant's parameters.
+    H_local : ndarray, shape (T, B, n)
+        Per-body local Hamiltonians (J), summing to ``H``.
+    signals : dict of str → ndarray, shape (T, B, k)
+        The controller's internals (sliding surfaces, integral states, ...).
+    diverged : ndarray of bool, shape (B,)
+    diverged_at : ndarray, shape (B,)
+        Time of divergence (s), ``nan`` where the run did not diverge.
+    message : str
+        Why the run stopped early, or ``""``.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    tau: np.ndarray
+    q_ref: np.ndarray
+    H: np.ndarray
+    H_local: np.ndarray
+    signals: dict = field(default_factory=dict)
+    diverged: np.ndarray = None
+    diverged_at: np.ndarray = None
+    message: str = ""
+
+    @property
+    def error(self):
+        """Joint error ``q - q_d`` (T, B, n)."""
+        return self.q - self.q_ref
+
+    def arrays(self):
+        """All arrays by name (signals prefixed ``signal_``)."""
+        out = {k: getattr(self, k) for k in ("t", "q", "v", "p", "tau", "q_ref", "H", "H_local",
+                                             "diverged", "diverged_at")}
+        out.update({f"signal_{k}": x for k, x in self.signals.items()})
+        return out
+
+    def save(self, path):
+        """Write the run as ``.npz`` (all arrays) or ``.csv`` (one row per time and batch member).
+
+        Parameters
+        ----------
+        path : str or Path
+            Its suffix chooses the format.
+        """
+        path = Path(path)
+        if path.suffix == ".npz":
+            np.savez_compressed(path, message=self.message, **self.arrays())
+        elif path.suffix == ".csv":
+            T, B, n = self.q.shape
+            cols = {"t": np.repeat(self.t, B), "run": np.tile(np.arange(B), T)}
+            for name in ("q", "v", "p", "tau", "q_ref", "H_local"):
+                for j in range(n):
+                    cols[f"{name}{j + 1}"] = getattr(self, name)[:, :, j].ravel()
+            cols["H"] = self.H.ravel()
+            for name, x in self.signals.items():
+                for j in range(x.shape[-1]):
+                    cols[f"{name}{j + 1}"] = x[:, :, j].ravel()
+            np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
+                       header=",".join(cols), comments="")
+        else:
+            raise ValueError(f"path: expected a .npz or .csv file name, got {str(path)!r}")
+
+
+def _progress(steps, progress):
+    if progress is None:
+        progress = sys.stderr.isatty() and steps >= 2000
+    if not progress:
+        return range(steps)
+    from tqdm import tqdm
+    return tqdm(range(steps), desc="simulate", unit="step", leave=False)
+
+
+def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
+             integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
+             saturation=None, seed=0, max_velocity=1e3, progress=None):
+    """Simulate ``plant`` under ``controller`` from ``(q0, v0)``.
+
+    Parameters
+    ----------
+    plant : Dynamics
+        The simulated robot (may differ from the controller's model).
+    controller : Controller
+        Sampled every ``control_dt`` and held in between.
+    q0, v0 : array_like, shape (n,) or (B, n)
+        Initial positions and velocities (default rest).
+    t_final, dt : float
+        Duration and integration step (s); the article uses explicit Euler at 1 ms.
+    control_dt : float, optional
+        Control period (s), a multiple of ``dt`` (default ``dt``).
+    integrator : {"euler", "symplectic", "rk4"}
+        Explicit Euler; semi-implicit Euler (momentum first, then position with the new
+        momentum -- symplectic for separable Hamiltonians); classical Runge-Kutta 4.
+    coords : {"canonical", "joint"}
+        Integrate ``(q, p)`` (Eqs. 34, 36) or ``(q, q̇)`` (Eqs. 119-120).
+    disturbance : callable, optional
+        Matched disturbance torque ``d(t, q, v) -> (B, n)`` added to the plant's input.
+    noise_std : float or array_like, shape (2,)
+        Standard deviation of Gaussian measurement noise on ``q`` and ``q̇`` seen by the
+        controller (rad, rad/s).
+    saturation : float or array_like, shape (n,), optional
+        Actuator limit: ``τ`` is clipped to ``±saturation``.
+    seed : int
+        Seed of the measurement noise.
+    max_velocity : float
+        A run whose ``|q̇|`` exceeds this (rad/s or m/s), or whose state is not finite,
+        is stopped and marked diverged.
+    progress : bool, optional
+        Show a tqdm bar (default: on a terminal, for runs of 2000 steps or more).
+
+    Returns
+    -------
+    Trajectory
+    """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator: expected one of {INTEGRATORS}, got {integrator!r}")
+    if coords not in COORDINATES:
+        raise ValueError(f"coords: expected one of {COORDINATES}, got {coords!r}")
+    if not (np.isfinite(t_final) and t_final > 0 and np.isfinite(dt) and 0 < dt <= t_final):
+        raise ValueError(f"t_final, dt: expected 0 < dt <= t_final, got {t_final}, {dt}")
+    (q, v), _ = plant._inputs(q0=q0, v0=np.zeros_like(np.asarray(q0, dtype=float)) if v0 is None else v0)
+    q, v = np.array(q), np.array(v)
+    B, n = q.shape
+    every = 1 if control_dt is None else int(round(control_dt / dt))
+    if every < 1 or abs(every * dt - (control_dt or dt)) > 1e-9 * dt:
+        raise ValueError(f"control_dt: expected a positive multiple of dt = {dt}, got {control_dt}")
+    steps = int(round(t_final / dt))
+    rng = np.random.default_rng(seed)
+    noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2,))
+    dist = (lambda t, q, v: 0.0) if disturbance is None else disturbance
+
+    def measure(q, v):
+        if not noise.any():
+            return q, v
+        return q + noise[0] * rng.standard_normal(q.shape), v + noise[1] * rng.standard_normal(v.shape)
+
+    if coords == "canonical":
+        def f(t, q, x, u):                   # x = p;  (q̇, ṗ) by Hamilton's equations
+            dHdq, qd = plant._hamiltonian_gradient(q, x)
+            return qd, u + dist(t, q, qd) - dHdq
+        x = plant._momenta(q, v)
+        velocity = lambda q, x: plant._solve(q, plant._mass(q), x)  # noqa: E731
+    else:
+        def f(t, q, x, u):                   # x = q̇
+            return x, plant._forward(q, x, u + dist(t, q, x))
+        x = v
+        velocity = lambda q, x: x  # noqa: E731
+
+    def step(t, q, x, u):
+        if integrator == "euler":
+            dq, dx = f(t, q, x, u)
+            return q + dt * dq, x + dt * dx
+        if integrator == "symplectic":
+            x = x + dt * f(t, q, x, u)[1]
+            return q + dt * velocity(q, x), x
+        k1 = f(t, q, x, u)
+        k2 = f(t + dt / 2, q + dt / 2 * k1[0], x + dt / 2 * k1[1], u)
+        k3 = f(t + dt / 2, q + dt / 2 * k2[0], x + dt / 2 * k2[1], u)
+        k4 = f(t + dt, q + dt * k3[0], x + dt * k3[1], u)
+        return (q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+                x + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
+
+    sat = None if saturation is None else np.broadcast_to(np.asarray(saturation, dtype=float), (n,))
+    Q, V, U, R = (np.full((steps + 1, B, n), np.nan) for _ in range(4))
+    S = {}
+    alive = np.ones(B, dtype=bool)
+    diverged_at = np.full(B, np.nan)
+    controller.reset(0.0, *measure(q, v), every * dt)
+    last = steps
+    for i in _progress(steps + 1, progress):
+        t = i * dt
+        if i % every == 0:
+            u = np.asarray(controller(t, *measure(q, v)), dtype=float)
+            u = u if sat is None else np.clip(u, -sat, sat)
+            sig = {k: np.asarray(s, dtype=float).reshape(B, -1) for k, s in controller.signals.items()}
+        Q[i, alive], V[i, alive], U[i, alive] = q[alive], v[alive], u[alive]
+        R[i] = np.broadcast_to(controller.reference(t)[0], (B, n))
+        for k, s in sig.items():
+            S.setdefault(k, np.full((steps + 1, B, s.shape[1]), np.nan))[i, alive] = s[alive]
+        if i == steps:
+            break
+        with np.errstate(all="ignore"):
+            qn, xn = step(t, q, x, u)
+            vn = velocity(qn, xn) if np.all(np.isfinite(xn)) else xn
+        bad = alive & ~(np.all(np.isfinite(qn) & np.isfinite(vn), axis=1)
+                        & (np.abs(vn).max(axis=1) <= max_velocity))
+        if bad.any():
+            diverged_at[bad] = t + dt
+            alive &= ~bad
+            if not alive.any():
+                last = i
+                break
+            keep = alive[:, None]
+            qn, xn, vn = np.where(keep, qn, q), np.where(keep, xn, x), np.where(keep, vn, v)
+        q, x, v = qn, xn, vn
+    sl = slice(0, last + 1)
+    traj = _finish(plant, dt * np.arange(last + 1), Q[sl], V[sl], U[sl], R[sl],
+                   {k: s[sl] for k, s in S.items()}, diverged_at, max_velocity)
+    if traj.message:
+        warnings.warn(traj.message, SimulationDiverged, stacklevel=2)
+    return traj
+
+
+def _finish(plant, t, Q, V, U, R, S, diverged_at, max_velocity):
+    """Energies and momenta of the whole run in one batch call; divergence message."""
+    T, B, n = Q.shape
+    ok = np.all(np.isfinite(Q) & np.isfinite(V), axis=-1)
+    P, H, HL = np.full_like(Q, np.nan), np.full((T, B), np.nan), np.full_like(Q, np.nan)
+    qs, vs = Q[ok], V[ok]
+    if len(qs):
+        P[ok] = plant._momenta(qs, vs)
+        HL[ok] = sum(plant._body_energies(qs, vs))
+        H[ok] = HL[ok].sum(-1)
+    diverged = np.isfinite(diverged_at)
+    msg = ""
+    if diverged.any():
+        idx = np.flatnonzero(diverged)
+        msg = (f"simulation diverged (non-finite state or |q̇| > {max_velocity:g}) in "
+               f"{len(idx)} of {B} run(s): " + ", ".join(
+                   f"run {k} at t = {diverged_at[k]:.4g} s" for k in idx[:5])
+               + (" ..." if len(idx) > 5 else "") + "; returned up to that point")
+    return Trajectory(t=t, q=Q, v=V, p=P, tau=U, q_ref=R, H=H, H_local=HL, signals=S,
+                      diverged=diverged, diverged_at=diverged_at, message=msg)
