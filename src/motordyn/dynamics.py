@@ -55,6 +55,22 @@ class Dynamics:
     def __repr__(self):
         return f"<{type(self).__name__} {self.source!r}: n={self.n}>"
 
+    def with_mass_scale(self, scale):
+        """The same robot with every body's mass and inertia multiplied by ``scale``.
+
+        Parameters
+        ----------
+        scale : float
+            Positive factor (for a plant/model parametric mismatch).
+
+        Returns
+        -------
+        Dynamics
+        """
+        if not (np.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale: expected a positive finite factor, got {scale}")
+        return self._scaled(float(scale))
+
     # ---------------------------------------------------------------- input handling
     def _inputs(self, **arrays):
         """Validate arguments: each (n,) or (B, n), finite.  Returns (arrays (B, n), lead)."""

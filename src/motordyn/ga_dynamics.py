@@ -11,6 +11,8 @@ Symbols (all world frame, angular-first 6-vectors, batch axis ``b`` first):
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import algebra as ga
@@ -52,6 +54,10 @@ class GADynamics(Dynamics):
         self.G = np.r_[np.zeros(3), model.gravity]                        # Eq. 53
         self.anc = model.ancestors                                          # anc[i, j]: i ⪯ j
         self.strict = self.anc & ~np.eye(self.n, dtype=bool)
+
+    def _scaled(self, scale):
+        return type(self)(replace(self.model, mass=self.model.mass * scale,
+                                  inertia_com=self.model.inertia_com * scale))
 
     # ------------------------------------------------------------ kinematics
     def _kinematics(self, q):

@@ -57,6 +57,15 @@ class PinocchioDynamics(Dynamics):
         self.rubz = [self.model.joints[j].nq == 2 for j in self.jid]
         self.iq = [self.model.joints[j].idx_q for j in self.jid]
 
+    def _scaled(self, scale):
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        other.model = self.model.copy()
+        for j, Y in enumerate(self.model.inertias):
+            other.model.inertias[j] = pin.Inertia(Y.mass * scale, Y.lever, Y.inertia * scale)
+        other.data = other.model.createData()
+        return other
+
     # ------------------------------------------------------------ conversions
     def _q(self, q):
         out = np.zeros(self.model.nq)
