@@ -9,6 +9,8 @@ Hamiltonian and its gradient, the telescoping Hamiltonians) are written once her
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["Dynamics", "SingularMassMatrixError"]
@@ -73,13 +75,17 @@ class Dynamics:
 
     # ---------------------------------------------------------------- input handling
     def _inputs(self, **arrays):
-        """Validate arguments: each (n,) or (B, n), finite.  Returns (arrays (B, n), lead)."""
+        """Validate arguments: each (n,) or (B, n), finite.
+
+        Returns C-contiguous float arrays of shape (B, n) (one state: B = 1) and the batch
+        size, ``None`` when every argument was a single state.
+        """
         out, lead = [], None
         for name, x in arrays.items():
             x = np.asarray(x, dtype=float)
             if x.ndim not in (1, 2) or x.shape[-1] != self.n:
                 raise ValueError(f"{name}: expected shape ({self.n},) or (B, {self.n}), got {x.shape}")
-            if not np.all(np.isfinite(x)):
+            if not math.isfinite(x.sum()) and not np.all(np.isfinite(x)):
                 bad = np.argwhere(~np.isfinite(x))[0]
                 raise ValueError(f"{name}: contains NaN or inf (at index {tuple(int(i) for i in bad)})")
             if x.ndim == 2:
@@ -87,9 +93,9 @@ class Dynamics:
                     raise ValueError(f"{name}: batch size {x.shape[0]} does not match {lead}")
                 lead = x.shape[0]
             out.append(x)
-        B = 1 if lead is None else lead
-        out = [np.broadcast_to(x, (B, self.n)) if x.ndim == 1 else x for x in out]
-        return out, lead
+        if lead is None:
+            return [x[None] for x in out], None
+        return [np.ascontiguousarray(x) if x.ndim == 2 else np.tile(x, (lead, 1)) for x in out], lead
 
     @staticmethod
     def _out(x, lead):
@@ -244,14 +250,18 @@ class Dynamics:
             bad = (d.min(-1) <= 0) | ((d.max(-1) / d.min(-1)) ** 2 > MAX_CONDITION)
         except np.linalg.LinAlgError:       # error path only: find the states that failed
             bad = np.array([not _positive_definite(m) for m in M])
+        self._refuse(q, bad)
+        y = np.linalg.solve(L, b[..., None])
+        return np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
+
+    def _refuse(self, q, bad):
+        """Raise :class:`SingularMassMatrixError` naming the first configuration flagged ``bad``."""
         if np.any(bad):
             k = int(np.argmax(bad))
             raise SingularMassMatrixError(
                 f"{self.source}: mass matrix singular or ill-conditioned (condition > "
                 f"{MAX_CONDITION:.0e}) at configuration q = {np.array2string(q[k], precision=6)}"
                 + (f" (batch index {k})" if len(q) > 1 else ""))
-        y = np.linalg.solve(L, b[..., None])
-        return np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
 
     def _forward(self, q, v, tau):
         return self._solve(q, self._mass(q), tau - self._rnea(q, v, np.zeros_like(q)))

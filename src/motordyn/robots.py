@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -63,7 +64,7 @@ def resolve(source):
     return found
 
 
-def load(source, backend="ga", *, mimic="warn", gravity=(0.0, 0.0, -9.81)):
+def load(source, backend="ga", *, mimic="warn", gravity=(0.0, 0.0, -9.81), fast=None):
     """Load a robot's dynamics behind the one :class:`~motordyn.Dynamics` interface.
 
     Parameters
@@ -76,6 +77,11 @@ def load(source, backend="ga", *, mimic="warn", gravity=(0.0, 0.0, -9.81)):
     mimic : {"warn", "error"}
         What to do with mimic joints (see :func:`motordyn.urdf.read_urdf`).
     gravity : array_like, shape (3,)
+    fast : bool, optional
+        GA backend only: use the compiled kernels (:class:`~motordyn.fast.FastGADynamics`,
+        needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
+        (:class:`~motordyn.ga_dynamics.GADynamics`).  Default: compiled if numba is
+        installed.  Both give the same results to 1e-12.
 
     Returns
     -------
@@ -89,6 +95,11 @@ def load(source, backend="ga", *, mimic="warn", gravity=(0.0, 0.0, -9.81)):
     path = resolve(source)
     model = read_urdf(path, mimic=mimic, gravity=gravity)
     if backend == "ga":
+        if fast is None:
+            fast = importlib.util.find_spec("numba") is not None
+        if fast:
+            from .fast import FastGADynamics
+            return FastGADynamics(model)
         return GADynamics(model)
     from .pin_dynamics import PinocchioDynamics
     return PinocchioDynamics(path, joint_names=model.joint_names, gravity=gravity)

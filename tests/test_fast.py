@@ -1,0 +1,64 @@
+"""The compiled kernels equal the readable reference recursion to 1e-12 relative."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+import motordyn  # noqa: E402
+from motordyn.fast import PARALLEL_BATCH, FastGADynamics  # noqa: E402
+from motordyn.ga_dynamics import GADynamics  # noqa: E402
+from urdf_gen import write_random_urdf  # noqa: E402
+
+TERMS = {
+    "inverse_dynamics": lambda d, q, v, a: d.inverse_dynamics(q, v, a),
+    "mass_matrix": lambda d, q, v, a: d.mass_matrix(q),
+    "gravity": lambda d, q, v, a: d.gravity(q),
+    "forward_dynamics": lambda d, q, v, a: d.forward_dynamics(q, v, a),
+    "dH_dq": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[0],
+    "dH_dp": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[1],
+    "momenta": lambda d, q, v, a: d.momenta(q, v),
+    "local_hamiltonians": lambda d, q, v, a: d.local_hamiltonians(q, v),
+    "potential_energy": lambda d, q, v, a: d.potential_energy(q),
+}
+
+
+def assert_same(model, seed):
+    ref, fast = GADynamics(model), FastGADynamics(model)
+    rng = np.random.default_rng(seed)
+    for B in (1, PARALLEL_BATCH):                       # serial and parallel drivers
+        q, v, a = rng.uniform(-np.pi, np.pi, (3, B, model.n))
+        for name, f in TERMS.items():
+            x, y = f(fast, q, v, a), f(ref, q, v, a)
+            err = np.abs(x - y).max() / max(1.0, np.abs(y).max())
+            assert err <= 1e-12, f"{model.name} {name} B={B}: {err:.2e}"
+
+
+@pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
+@pytest.mark.parametrize("source", ["planar_2dof", "spherical_4dof_regularized", "ur5", "panda",
+                                    "baxter", "kinova"])
+def test_fast_equals_reference(source):
+    assert_same(motordyn.read_urdf(motordyn.resolve(source)), seed=0)
+
+
+@pytest.mark.parametrize("tree", [False, True], ids=["chain", "tree"])
+@pytest.mark.parametrize("seed", range(4))
+def test_fast_equals_reference_random(tmp_path, seed, tree):
+    rng = np.random.default_rng(seed)
+    path = write_random_urdf(tmp_path / "r.urdf", rng, 6 + 3 * seed, tree=tree, n_fixed=3)
+    assert_same(motordyn.read_urdf(path), seed)
+
+
+def test_load_picks_compiled_kernels():
+    assert isinstance(motordyn.load("planar_2dof"), FastGADynamics)
+    assert type(motordyn.load("planar_2dof", fast=False)) is GADynamics
+
+
+def test_singular_mass_matrix_is_refused_by_both():
+    q = np.array([[0.3, 0.4, 0.2, 0.5], [0.3, 0.0, 0.2, 0.5]])
+    for fast in (True, False):
+        dyn = motordyn.load("spherical_4dof", fast=fast)
+        with pytest.raises(motordyn.SingularMassMatrixError, match="batch index 1"):
+            dyn.forward_dynamics(q, np.ones_like(q), np.ones_like(q))
+        with pytest.raises(motordyn.SingularMassMatrixError):
+            dyn.velocities(q[1], np.ones(4))
