@@ -14,6 +14,7 @@ TERMS = {
     "inverse_dynamics": lambda d, q, v, a: d.inverse_dynamics(q, v, a),
     "mass_matrix": lambda d, q, v, a: d.mass_matrix(q),
     "gravity": lambda d, q, v, a: d.gravity(q),
+    "coriolis_matrix": lambda d, q, v, a: d.coriolis_matrix(q, v),
     "forward_dynamics": lambda d, q, v, a: d.forward_dynamics(q, v, a),
     "dH_dq": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[0],
     "dH_dp": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[1],

@@ -57,6 +57,11 @@ class FastGADynamics(GADynamics):
         self._k("mass_matrix", len(q))(q, *self._args, out)
         return out
 
+    def _coriolis(self, q, v):
+        out = np.empty((len(q), self.n, self.n))
+        self._k("coriolis", len(q))(q, v, *self._args, out)
+        return out
+
     def _forward(self, q, v, tau):
         out, diag = np.empty_like(q), np.empty((len(q), 2))
         self._k("forward", len(q))(q, v, tau, *self._args, self.G, out, diag)

@@ -113,10 +113,11 @@ class GADynamics(Dynamics):
         return np.where(self.anc, X, 0) + np.where(self.strict.T, np.swapaxes(X, 1, 2), 0)
 
     def _coriolis(self, q, v):
-        """``C = Σ_k J_kᵀ (N_k J̇_k + B_k J_k)``, ``B = ½ (N[s,·] ... )`` via composites.
+        """Christoffel-consistent ``C = Σ_k J_kᵀ (N_k J̇_k + B_k J_k)``, by composites.
 
-        ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})`` makes ``C`` the Christoffel
-        form; ``C_ij = L_i · (N^c_k L̇_j + B^c_k L_j)`` with ``k`` the outer of ``i, j``.
+        ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})``;
+        ``C_ij = L_i · (N^c_k L̇_j + B^c_k L_j)`` with ``k`` the outer of ``i, j``
+        (``docs/dynamics.md``).
         """
         _, L, N, _ = self._kinematics(q)
         s = self._velocities(L, v)

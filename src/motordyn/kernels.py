@@ -220,6 +220,69 @@ def mass1(q, parent, screws, mass, com, Ic, M):
 
 
 @njit(**JIT)
+def _N6(m, h, Io, N):
+    """The 6x6 matrix of ``N = [[I_o, [h]×], [-[h]×, m 1]]`` (Eq. 11)."""
+    N[:, :] = 0.0
+    N[:3, :3] = Io
+    N[0, 4], N[0, 5], N[1, 3], N[1, 5], N[2, 3], N[2, 4] = -h[2], h[1], h[2], -h[0], -h[1], h[0]
+    N[3:, :3] = -N[:3, 3:]
+    for r in range(3, 6):
+        N[r, r] = m
+
+
+@njit(**JIT)
+def coriolis1(q, v, parent, screws, mass, com, Ic, C):
+    """Christoffel-consistent ``C``: ``C_ij = L_i · (N^c_k L̇_j + B^c_k L_j)``, ``k`` the outer one.
+
+    ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})`` (see ``docs/dynamics.md``).
+    """
+    n = q.shape[0]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
+    s = np.empty((n, 6))
+    _twists(v, parent, L, s)
+    Nc, Bc = np.empty((n, 6, 6)), np.zeros((n, 6, 6))
+    e, col, P = np.zeros(6), np.empty(6), np.empty(6)
+    for k in range(n):
+        _N6(mass[k], h[k], Io[k], Nc[k])
+        _apply_N(mass[k], h[k], Io[k], s[k], P)
+        for c in range(6):                     # column c of B_k, applied to the unit vector e_c
+            e[:] = 0.0
+            e[c] = 1.0
+            _apply_N(mass[k], h[k], Io[k], e, col)
+            x = np.zeros(6)
+            _cobracket_add(s[k], col, x)                       # {s, N e}
+            _bracket(s[k], e, col)
+            y = np.empty(6)
+            _apply_N(mass[k], h[k], Io[k], col, y)             # N [s, e]
+            _cobracket_add(e, P, x)                            # {e, N s}
+            for r in range(6):
+                Bc[k, r, c] = 0.5 * (x[r] - y[r])
+    for i in range(n - 1, -1, -1):
+        p = parent[i]
+        if p >= 0:
+            Nc[p] += Nc[i]
+            Bc[p] += Bc[i]
+    Ld = np.empty((n, 6))
+    for j in range(n):
+        _bracket(s[j], L[j], Ld[j])                            # L̇_j = [s_j, L_j]
+    C[:, :] = 0.0
+    for j in range(n):
+        Y = Nc[j] @ Ld[j] + Bc[j] @ L[j]
+        i = j
+        while i >= 0:                                          # i ⪯ j
+            C[i, j] = _dot6(L[i], Y)
+            i = parent[i]
+    for i in range(n):
+        F = Nc[i] @ L[i]
+        W = Bc[i].T @ L[i]
+        j = parent[i]
+        while j >= 0:                                          # j ≺ i
+            C[i, j] = _dot6(F, Ld[j]) + _dot6(W, L[j])
+            j = parent[j]
+
+
+@njit(**JIT)
 def _cholesky_solve(M, b, x):
     """Solve ``M x = b`` in place of a Cholesky factor; returns ``(min, max)`` of its diagonal."""
     n = M.shape[0]
@@ -334,6 +397,10 @@ def _drivers():
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = dH1(Q[b], P[b], parent, screws, mass, com, Ic, G, dq[b], qd[b])
 
+    def coriolis(Q, V, parent, screws, mass, com, Ic, out):
+        for b in prange(Q.shape[0]):
+            coriolis1(Q[b], V[b], parent, screws, mass, com, Ic, out[b])
+
     def momenta(Q, V, parent, screws, mass, com, Ic, out):
         for b in prange(Q.shape[0]):
             momenta1(Q[b], V[b], parent, screws, mass, com, Ic, out[b])
@@ -342,7 +409,8 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], V[b], parent, screws, mass, com, Ic, g, T[b], Vout[b])
 
-    fns = dict(rnea=rnea, mass_matrix=mass_matrix, forward=forward, dH=dH, momenta=momenta,
+    fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward, dH=dH,
+               momenta=momenta,
                energies=energies)
     return ({k: njit(**JIT)(f) for k, f in fns.items()},
             {k: njit(parallel=True, **JIT)(f) for k, f in fns.items()})
