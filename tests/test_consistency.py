@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from motordyn.consistency import TOLERANCE, compare
-from urdf_gen import write_random_urdf
+from motordyn.random_urdf import write_random_urdf
 
 ERD = ["ur3", "ur5", "ur10", "panda", "talos_arm", "kinova", "double_pendulum",
        "finger_edu", "baxter"]

@@ -8,7 +8,7 @@ pytest.importorskip("numba")
 import motordyn  # noqa: E402
 from motordyn.fast import PARALLEL_BATCH, FastGADynamics  # noqa: E402
 from motordyn.ga_dynamics import GADynamics  # noqa: E402
-from urdf_gen import write_random_urdf  # noqa: E402
+from motordyn.random_urdf import write_random_urdf  # noqa: E402
 
 TERMS = {
     "inverse_dynamics": lambda d, q, v, a: d.inverse_dynamics(q, v, a),
