@@ -70,27 +70,67 @@ def gp(a, b):
 
 
 def reverse(m):
-    """Reversion ``M̃``: flips the sign of the bivector part (Eq. 6)."""
+    """Reversion ``M̃``: flips the sign of the bivector part (Eq. 6).
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+    """
     m = np.array(m, dtype=float)
     m[..., 1:7] *= -1.0
     return m
 
 
 def norm(m):
-    """Motor norm ``M M̃`` (Eq. 6): returns ``(|M|², dual part)``; a unit motor gives ``(1, 0)``."""
+    """Motor norm ``M M̃`` (Eq. 6); a unit motor gives ``(1, 0)``.
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    scalar, pseudoscalar : ndarray, shape (...)
+        The scalar ``|M|²`` and the ``I`` part of ``M M̃``.
+    """
     n = gp(m, reverse(m))
     return n[..., 0], n[..., 7]
 
 
 def embed(x):
-    """Bivector 6-vector ``[ω; v]`` → even multivector ``ω + I v`` of shape (..., 8)."""
+    """Bivector 6-vector ``[ω; v]`` → even multivector ``ω + I v``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+    """
     x = np.asarray(x, dtype=float)
     z = np.zeros(x.shape[:-1] + (1,))
     return np.concatenate([z, x, z], axis=-1)
 
 
 def bivector_part(m):
-    """Even multivector → its bivector 6-vector ``[e23, e31, e12, e41, e42, e43]``."""
+    """Even multivector → its bivector 6-vector ``[e23, e31, e12, e41, e42, e43]``.
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+    """
     return np.asarray(m, dtype=float)[..., 1:7]
 
 
@@ -153,7 +193,22 @@ def log(m):
 
 
 def rotor(axis, angle):
-    """Rotor of a right-hand rotation by ``angle`` about ``axis`` through the origin (Eq. 2)."""
+    """Rotor of a right-hand rotation by ``angle`` about ``axis`` through the origin (Eq. 2).
+
+    ``R = exp(-½ angle n) = cos(angle/2) - sin(angle/2) n`` (the article's ``e^{+θ/2 n}``
+    turns by ``-θ`` in this basis; ``docs/paper-audit.md``).
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Direction (normalized here).
+    angle : array_like, shape (...)
+        Angle (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+    """
     axis = np.asarray(axis, dtype=float)
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
     angle = np.asarray(angle, dtype=float)
@@ -165,13 +220,32 @@ def translator(t):
 
     The article writes ``1 + ½ I t`` (Eq. 3); with ``I = e1e2e3e4`` and Eq. 9's
     ``exp(-s t/2)`` the minus sign is the one consistent with Eq. 9 (``docs/paper-audit.md``).
+
+    Parameters
+    ----------
+    t : array_like, shape (..., 3)
+        Translation (m).
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
     """
     t = np.asarray(t, dtype=float)
     return exp(np.concatenate([np.zeros_like(t), -0.5 * t], axis=-1))
 
 
 def rotation_matrix(m):
-    """3x3 rotation matrix ``R`` of a unit motor, with ``M x M̃ = R x`` on directions."""
+    """3x3 rotation matrix ``R`` of a unit motor, with ``M x M̃ = R x`` on directions.
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     a0, a, _, _ = _split(m)
     # the e-basis rotor a0 + a is the quaternion (a0, -a)
     x, y, z = -a[..., 0], -a[..., 1], -a[..., 2]
@@ -185,7 +259,17 @@ def rotation_matrix(m):
 
 
 def translation(m):
-    """Translation 3-vector ``t`` of a unit motor ``M = T R``: ``t = -2 (M R̃)_I-part``."""
+    """Translation 3-vector ``t`` of a unit motor ``M = T R`` (``T = M R̃ = 1 - ½ I t``).
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+    """
     a0, a, d0, d = _split(m)
     # T = M R~ has dual part  (d0 + d)(a0 - a) = -t/2 (pure vector)
     _, tv = _qmul(d0, d, a0, -a)
@@ -193,7 +277,17 @@ def translation(m):
 
 
 def to_matrix(m):
-    """Unit motor → 4x4 homogeneous matrix ``[[R, t], [0, 1]]``."""
+    """Unit motor → 4x4 homogeneous matrix ``[[R, t], [0, 1]]``.
+
+    Parameters
+    ----------
+    m : array_like, shape (..., 8)
+        Motors.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+    """
     m = np.asarray(m, dtype=float)
     H = np.zeros(m.shape[:-1] + (4, 4))
     H[..., :3, :3] = rotation_matrix(m)
@@ -203,7 +297,17 @@ def to_matrix(m):
 
 
 def from_matrix(H):
-    """4x4 homogeneous matrix → unit motor ``T R`` (scalar part of ``R`` made >= 0)."""
+    """4x4 homogeneous matrix → unit motor ``T R`` (scalar part of ``R`` made >= 0).
+
+    Parameters
+    ----------
+    H : array_like, shape (..., 4, 4)
+        Rigid transforms.
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+    """
     H = np.asarray(H, dtype=float)
     R = H[..., :3, :3]
     # Shepperd-style: take the largest of 4 candidate quaternion components for stability
@@ -272,7 +376,16 @@ def sandwich_wrench(m, w):
 def bracket(a, b):
     """Lie bracket of twists, ``[a, b] = ½ (b a - a b)`` (Eqs. 19-20).
 
-    ``[ωa; va], [ωb; vb] ↦ [ωa × ωb; va × ωb + ωa × vb]``.
+    ``[ωa; va], [ωb; vb] ↦ [ωa × ωb; va × ωb + ωa × vb]`` (Pinocchio's ``Motion.cross``).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 6)
+        Twists or lines.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     wa, va, wb, vb = a[..., :3], a[..., 3:], b[..., :3], b[..., 3:]
@@ -284,6 +397,17 @@ def cobracket(s, w):
 
     ``[ω; v], [τ; f] ↦ [ω × τ + v × f; ω × f]``; dual to the bracket:
     ``pair(cobracket(s, w), t) = -pair(w, bracket(s, t))``.
+
+    Parameters
+    ----------
+    s : array_like, shape (..., 6)
+        Twist.
+    w : array_like, shape (..., 6)
+        Wrench ``[τ; f]``.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
     """
     s, w = np.asarray(s, dtype=float), np.asarray(w, dtype=float)
     om, v, tau, f = s[..., :3], s[..., 3:], w[..., :3], w[..., 3:]
@@ -291,7 +415,19 @@ def cobracket(s, w):
 
 
 def pair(w, s):
-    """Twist-wrench pairing ``w · s = τ·ω + f·v`` (Eqs. 12, 16): power, or a joint torque."""
+    """Twist-wrench pairing ``w · s = τ·ω + f·v`` (Eqs. 12, 16): power, or a joint torque.
+
+    Parameters
+    ----------
+    w : array_like, shape (..., 6)
+        Wrench or momentum ``[τ; f]``.
+    s : array_like, shape (..., 6)
+        Twist or line ``[ω; v]``.
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
     return np.einsum("...i,...i->...", w, s)
 
 
@@ -330,7 +466,17 @@ def inertia(mass, com, inertia_com):
 
 
 def inertia_inverse(N):
-    """Inverse inertia map ``N⁻¹`` (wrench/momentum → twist), by Cholesky solve."""
+    """Inverse inertia map ``N⁻¹`` (momentum → twist), by a Cholesky solve.
+
+    Parameters
+    ----------
+    N : array_like, shape (..., 6, 6)
+        Positive definite inertia maps (a body with mass and a full-rank inertia).
+
+    Returns
+    -------
+    ndarray, shape (..., 6, 6)
+    """
     L = np.linalg.cholesky(N)
     Linv = np.linalg.solve(L, np.broadcast_to(np.eye(6), N.shape))
     return np.swapaxes(Linv, -1, -2) @ Linv
@@ -340,6 +486,11 @@ class Motor:
     """A unit motor ``M = T R`` (array of shape (..., 8)) with operator aliases.
 
     ``A * B`` is :func:`gp`, ``~M`` is :func:`reverse`, ``M(x)`` is :func:`sandwich`.
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 8)
+        The motor's components.
     """
 
     __slots__ = ("v",)
@@ -349,12 +500,30 @@ class Motor:
 
     @classmethod
     def exp(cls, b):
-        """Motor ``exp(b)`` of a bivector 6-vector."""
+        """Motor ``exp(b)`` of a bivector.
+
+        Parameters
+        ----------
+        b : array_like, shape (..., 6)
+
+        Returns
+        -------
+        Motor
+        """
         return cls(exp(b))
 
     @classmethod
     def from_matrix(cls, H):
-        """Motor of a 4x4 homogeneous matrix."""
+        """Motor of a 4x4 homogeneous matrix.
+
+        Parameters
+        ----------
+        H : array_like, shape (..., 4, 4)
+
+        Returns
+        -------
+        Motor
+        """
         return cls(from_matrix(H))
 
     def __mul__(self, other):

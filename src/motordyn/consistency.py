@@ -22,7 +22,17 @@ TOLERANCE = 1e-9
 
 @dataclass(frozen=True)
 class Row:
-    """One term of the comparison."""
+    """One term of the comparison.
+
+    Attributes
+    ----------
+    term, reference : str
+        The GA term and what it is compared with.
+    max_abs, max_rel : float
+        Largest absolute error, and relative error scaled by ``max(1, max |reference|)``.
+    tol : float
+        Relative tolerance.
+    """
 
     term: str
     reference: str
@@ -38,7 +48,15 @@ class Row:
 
 @dataclass(frozen=True)
 class Report:
-    """Result of :func:`compare` for one robot."""
+    """Result of :func:`compare` for one robot.
+
+    Attributes
+    ----------
+    source : str
+    n, states, seed : int
+        Joints, random states and their seed.
+    rows : tuple of Row
+    """
 
     source: str
     n: int
@@ -77,7 +95,17 @@ class Report:
 
 
 def random_states(n, states, seed):
-    """Seeded random ``(q, v, a, tau)``, each (states, n): q uniform in [-π, π], others N(0, 1)."""
+    """Seeded random states: ``q`` uniform in [-π, π], ``v, a, tau`` standard normal.
+
+    Parameters
+    ----------
+    n, states, seed : int
+        Joints, number of states, seed of ``np.random.default_rng``.
+
+    Returns
+    -------
+    q, v, a, tau : ndarray, shape (states, n)
+    """
     rng = np.random.default_rng(seed)
     q = rng.uniform(-np.pi, np.pi, (states, n))
     return q, rng.standard_normal((states, n)), rng.standard_normal((states, n)), \
@@ -147,5 +175,14 @@ def compare(source, states=20, seed=0, tol=TOLERANCE):
 
 
 def reports_json(reports):
-    """JSON text of several reports."""
+    """JSON text of several reports.
+
+    Parameters
+    ----------
+    reports : iterable of Report
+
+    Returns
+    -------
+    str
+    """
     return json.dumps([r.to_dict() for r in reports], indent=2)

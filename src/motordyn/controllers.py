@@ -38,7 +38,17 @@ class Controller:
         self.signals = {}
 
     def reset(self, t0, q, v, dt):
-        """Initialise the internal state for a batch ``(B, n)`` and control period ``dt`` (s)."""
+        """Initialise the internal state for a batch and the control period.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time (s).
+        q, v : ndarray, shape (B, n)
+            Measured initial state.
+        dt : float
+            Control period (s).
+        """
         self.dt = dt
 
     def _errors(self, t, q, v):

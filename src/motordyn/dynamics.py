@@ -34,6 +34,13 @@ def _positive_definite(M):
 class Dynamics:
     """Rigid-body dynamics of a fixed-base robot (article Sections 4-6).
 
+
+    Parameters
+    ----------
+    joint_names : sequence of str
+    source : str
+        The URDF the robot was read from (named in error messages).
+
     Attributes
     ----------
     n : int
@@ -59,6 +66,7 @@ class Dynamics:
 
     def with_mass_scale(self, scale):
         """The same robot with every body's mass and inertia multiplied by ``scale``.
+
 
         Parameters
         ----------
@@ -112,6 +120,7 @@ class Dynamics:
     def inverse_dynamics(self, q, v, a):
         """Joint torques ``τ = M(q) a + C(q, v) v + g(q)`` (Eqs. 51, 55).
 
+
         Parameters
         ----------
         q, v, a : array_like, shape (n,) or (B, n)
@@ -123,23 +132,73 @@ class Dynamics:
         return self._call(self._rnea, q=q, v=v, a=a)
 
     def mass_matrix(self, q):
-        """Joint-space inertia matrix ``M(q)`` (Eqs. 40, 96-97), shape (..., n, n)."""
+        """Joint-space inertia matrix ``M(q)`` (Eqs. 40, 96-97), shape (..., n, n).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+            Joint positions (rad or m).
+
+        Returns
+        -------
+        ndarray, shape (n, n) or (B, n, n)
+        """
         return self._call(self._mass, q=q)
 
     def coriolis_matrix(self, q, v):
-        """Christoffel-consistent Coriolis matrix ``C(q, v)``, ``Ṁ = C + Cᵀ``, shape (..., n, n)."""
+        """Christoffel-consistent Coriolis matrix ``C(q, v)``, ``Ṁ = C + Cᵀ``, shape (..., n, n).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n, n) or (B, n, n)
+        """
         return self._call(self._coriolis, q=q, v=v)
 
     def gravity(self, q):
-        """Generalized gravity ``g(q) = ∂V/∂q`` (Eqs. 52-54), shape (..., n)."""
+        """Generalized gravity ``g(q) = ∂V/∂q`` (Eqs. 52-54), shape (..., n).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+            Joint positions.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
         return self._call(self._gravity, q=q)
 
     def bias(self, q, v):
-        """Nonlinear effects ``C(q, v) v + g(q)`` (inverse dynamics at zero acceleration)."""
+        """Nonlinear effects ``C(q, v) v + g(q)`` (inverse dynamics at zero acceleration).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
         return self._call(lambda q, v: self._rnea(q, v, np.zeros_like(q)), q=q, v=v)
 
     def forward_dynamics(self, q, v, tau):
-        """Joint accelerations ``M⁻¹ (τ - C v - g)``, by a Cholesky solve.
+        """Joint accelerations ``M⁻¹ (τ - C v - g)``, by a Cholesky solve (Eq. 120).
+
+
+        Parameters
+        ----------
+        q, v, tau : array_like, shape (n,) or (B, n)
+            Joint positions, velocities and torques.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
 
         Raises
         ------
@@ -149,35 +208,115 @@ class Dynamics:
         return self._call(self._forward, q=q, v=v, tau=tau)
 
     def momenta(self, q, v):
-        """Generalized momenta ``p = M(q) v = ∂L/∂q̇`` (Eqs. 26, 40, 57), shape (..., n)."""
+        """Generalized momenta ``p = M(q) v = ∂L/∂q̇`` (Eqs. 26, 40, 57), shape (..., n).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
         return self._call(self._momenta, q=q, v=v)
 
     def velocities(self, q, p):
-        """Joint velocities ``q̇ = M(q)⁻¹ p`` (Eq. 41), by a Cholesky solve."""
+        """Joint velocities ``q̇ = M(q)⁻¹ p`` (Eq. 41), by a Cholesky solve.
+
+        Parameters
+        ----------
+        q, p : array_like, shape (n,) or (B, n)
+            Joint positions and generalized momenta.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
         return self._call(lambda q, p: self._solve(q, self._mass(q), p), q=q, p=p)
 
     def body_twists(self, q, v):
-        """World-frame twists ``s_j`` of the bodies (Eq. 47), angular-first, shape (..., n_bodies, 6)."""
+        """World-frame twists ``s_j`` of the bodies (Eq. 47), angular-first, shape (..., n_bodies, 6).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n_bodies, 6) or (B, n_bodies, 6)
+        """
         return self._call(self._twists, q=q, v=v)
 
     def body_momenta(self, q, v):
-        """World-frame body momenta ``P_j = N_j(s_j)`` (Eq. 49), angular-first, (..., n_bodies, 6)."""
+        """World-frame body momenta ``P_j = N_j(s_j)`` (Eq. 49), angular-first, (..., n_bodies, 6).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n_bodies, 6) or (B, n_bodies, 6)
+        """
         return self._call(self._body_momenta, q=q, v=v)
 
     def frame_placements(self, q):
-        """World placements of the body (joint) frames as 4x4 matrices, (..., n_bodies, 4, 4)."""
+        """World placements of the body (joint) frames as 4x4 matrices, (..., n_bodies, 4, 4).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+            Joint positions.
+
+        Returns
+        -------
+        ndarray, shape (n_bodies, 4, 4) or (B, n_bodies, 4, 4)
+        """
         return self._call(self._placements, q=q)
 
     def kinetic_energy(self, q, v):
-        """Kinetic energy ``T = ½ Σ_j P_j · s_j`` (Eq. 12), shape (...)."""
+        """Kinetic energy ``T = ½ Σ_j P_j · s_j`` (Eq. 12), shape (...).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape () or (B,), in J
+        """
         return self._call(lambda q, v: self._body_energies(q, v)[0].sum(-1), q=q, v=v)
 
     def potential_energy(self, q):
-        """Potential energy ``V = -Σ_j m_j g · c_j`` (Pinocchio's zero), shape (...)."""
+        """Potential energy ``V = -Σ_j m_j g · c_j`` (Pinocchio's zero), shape (...).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (B, n)
+            Joint positions.
+
+        Returns
+        -------
+        ndarray, shape () or (B,), in J
+        """
         return self._call(lambda q: self._body_energies(q, np.zeros_like(q))[1].sum(-1), q=q)
 
     def hamiltonian(self, q, p):
-        """Total Hamiltonian ``H(q, p) = ½ pᵀ M⁻¹ p + V(q)`` (Eqs. 38, 43, 86), shape (...)."""
+        """Total Hamiltonian ``H(q, p) = ½ pᵀ M⁻¹ p + V(q)`` (Eqs. 38, 43, 86), shape (...).
+
+        Parameters
+        ----------
+        q, p : array_like, shape (n,) or (B, n)
+            Joint positions and generalized momenta.
+
+        Returns
+        -------
+        ndarray, shape () or (B,), in J
+        """
         def impl(q, p):
             v = self._solve(q, self._mass(q), p)
             return 0.5 * np.einsum("bi,bi->b", p, v) + self._body_energies(q, v)[1].sum(-1)
@@ -186,6 +325,12 @@ class Dynamics:
     def hamiltonian_gradient(self, q, p):
         """Gradient of ``H(q, p)``: ``(∂H/∂q, ∂H/∂p) = (g - Cᵀ q̇, q̇)`` (Eqs. 28-36, 87-88).
 
+
+        Parameters
+        ----------
+        q, p : array_like, shape (n,) or (B, n)
+            Joint positions and generalized momenta.
+
         Returns
         -------
         dH_dq, dH_dp : ndarray, shape (n,) or (B, n)
@@ -193,7 +338,17 @@ class Dynamics:
         return self._call(self._hamiltonian_gradient, q=q, p=p)
 
     def momentum_rate(self, q, p, tau):
-        """Hamilton's second equation ``ṗ = τ - ∂H/∂q`` (Eqs. 34, 63, 89)."""
+        """Hamilton's second equation ``ṗ = τ - ∂H/∂q`` (Eqs. 34, 63, 89).
+
+        Parameters
+        ----------
+        q, p, tau : array_like, shape (n,) or (B, n)
+            Joint positions, generalized momenta and joint torques.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n)
+        """
         return self._call(lambda q, p, tau: tau - self._hamiltonian_gradient(q, p)[0],
                           q=q, p=p, tau=tau)
 
@@ -202,6 +357,15 @@ class Dynamics:
 
         ``L_j = ½ P_j · s_j - V_j`` is body ``j``'s Lagrangian, so ``H_j`` is its own energy
         and ``Σ_j H_j = H`` (Eq. 70).  Shape (..., n).
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+            Joint positions and velocities.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (B, n), in J
         """
         return self._call(lambda q, v: sum(self._body_energies(q, v)), q=q, v=v)
 
@@ -213,6 +377,7 @@ class Dynamics:
         ``frozen="inner"`` ``H_k = H_{k..n} - H_{k+1..n}``, the assignment of the article's
         2-DOF expressions (Eqs. 76-79; see ``docs/dynamics.md``).  Either way
         ``Σ_k H_k = H - H(0, 0)`` and ``H_k(0, 0) = 0``.
+
 
         Parameters
         ----------

@@ -143,7 +143,17 @@ class PinocchioDynamics(Dynamics):
         return E[..., 0], E[..., 1]
 
     def total_energies(self, q, v):
-        """Pinocchio's own ``computeKineticEnergy`` and ``computePotentialEnergy``, shape (..., 2)."""
+        """Pinocchio's own ``computeKineticEnergy`` and ``computePotentialEnergy``.
+
+        Parameters
+        ----------
+        q, v : array_like, shape (n,) or (B, n)
+
+        Returns
+        -------
+        ndarray, shape (2,) or (B, 2)
+            ``(T, V)`` in J.
+        """
         def f(q, v):
             return (pin.computeKineticEnergy(self.model, self.data, q, v),
                     pin.computePotentialEnergy(self.model, self.data, q))

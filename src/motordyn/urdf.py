@@ -96,7 +96,17 @@ class RobotModel:
 
 
 def rpy_matrix(rpy):
-    """URDF roll-pitch-yaw (fixed axes x, y, z) → rotation matrix ``Rz(y) Ry(p) Rx(r)``."""
+    """URDF roll-pitch-yaw (fixed axes x, y, z) → rotation matrix ``Rz(y) Ry(p) Rx(r)``.
+
+    Parameters
+    ----------
+    rpy : array_like, shape (3,)
+        Roll, pitch, yaw (rad).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+    """
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     return np.array([
@@ -193,8 +203,8 @@ def read_urdf(path, *, mimic="warn", gravity=(0.0, 0.0, -STANDARD_GRAVITY)):
     ----------
     path : str or Path
     mimic : {"warn", "error"}
-        Mimic joints load as independent joints with a warning naming them (as Pinocchio's
-        reader does), or are refused with ``"error"``.
+        Mimic joints load as independent joints, as Pinocchio's reader does, with a warning
+        naming them; ``"error"`` refuses them.
     gravity : array_like, shape (3,)
         Gravitational acceleration in the world frame.
 
