@@ -21,9 +21,10 @@ def assert_passes(report):
     assert all(r.tol == TOLERANCE == 1e-9 for r in report.rows)
 
 
+@pytest.mark.parametrize("fast", [None, False], ids=["default", "numpy-reference"])
 @pytest.mark.parametrize("source", BUNDLED)
-def test_bundled(source):
-    assert_passes(compare(source, states=25, seed=1))
+def test_bundled(source, fast):
+    assert_passes(compare(source, states=25, seed=1, fast=fast))
 
 
 @pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
@@ -50,8 +51,8 @@ def test_suite_catches_a_wrong_model(tmp_path, monkeypatch):
     wrong = tmp_path / "wrong.urdf"
     wrong.write_text(text.replace('<mass value="0.25"/>', '<mass value="0.250001"/>', 1))
     real_load = consistency.load
-    monkeypatch.setattr(consistency, "load", lambda src, backend: real_load(
-        wrong if backend == "ga" else src, backend))
+    monkeypatch.setattr(consistency, "load", lambda src, backend, **kw: real_load(
+        wrong if backend == "ga" else src, backend, **kw))
     report = compare("planar_2dof", states=4, seed=0)
     failed = {r.term for r in report.rows if not r.passed}
     assert not report.passed and "FAIL" in report.format()

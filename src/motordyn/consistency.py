@@ -1,7 +1,9 @@
 """The consistency suite: every GA term against Pinocchio at seeded random states.
 
-Each row compares one term computed by :class:`~motordyn.ga_dynamics.GADynamics` with its
-Pinocchio reference (``docs/dynamics.md`` lists which Pinocchio function or identity).
+Each row compares one term of the GA backend -- the compiled
+:class:`~motordyn.fast.FastGADynamics` when numba is installed, else the numpy reference
+:class:`~motordyn.ga_dynamics.GADynamics` (``fast=False`` forces it) -- with its Pinocchio
+reference (``docs/dynamics.md`` lists which Pinocchio function or identity).
 The error of a term is ``max |ga - ref| / max(1, max |ref|)`` over all states and
 components; it passes when that is at most ``tol`` (default 1e-9).
 """
@@ -118,7 +120,7 @@ def _row(term, reference, x, ref, tol):
     return Row(term, reference, float(err), float(err / max(1.0, np.abs(ref).max())), tol)
 
 
-def compare(source, states=20, seed=0, tol=TOLERANCE):
+def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None):
     """Evaluate both backends at seeded random states, term by term.
 
     Parameters
@@ -131,6 +133,8 @@ def compare(source, states=20, seed=0, tol=TOLERANCE):
         Seed of ``np.random.default_rng``.
     tol : float
         Relative tolerance, scaled by ``max(1, |reference|)``.
+    fast : bool, optional
+        GA backend: compiled kernels or the numpy reference (see :func:`motordyn.load`).
 
     Returns
     -------
@@ -138,7 +142,7 @@ def compare(source, states=20, seed=0, tol=TOLERANCE):
     """
     if states < 1:
         raise ValueError(f"states: expected a positive number of states, got {states}")
-    ga, pin = load(source, "ga"), load(source, "pinocchio")
+    ga, pin = load(source, "ga", fast=fast), load(source, "pinocchio")
     q, v, a, tau = random_states(ga.n, states, seed)
     p = pin.momenta(q, v)
     C = pin.coriolis_matrix(q, v)

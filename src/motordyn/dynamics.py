@@ -323,7 +323,7 @@ class Dynamics:
         return self._call(impl, q=q, p=p)
 
     def hamiltonian_gradient(self, q, p):
-        """Gradient of ``H(q, p)``: ``(∂H/∂q, ∂H/∂p) = (g - Cᵀ q̇, q̇)`` (Eqs. 28-36, 87-88).
+        """Gradient of ``H(q, p)``: ``(∂H/∂q, ∂H/∂p) = (g - Cᵀ q̇, q̇)`` (Eqs. 28-36, 41, 88).
 
 
         Parameters

@@ -158,7 +158,7 @@ class GADynamics(Dynamics):
         return ga.to_matrix(ga.gp(D, self.model.frames))
 
     def _hamiltonian_gradient(self, q, p):
-        """``∂H/∂q_i = P^c_i · [L_i, s_i] - N^c_i(G) · L_i`` (Eq. 88), ``∂H/∂p = M⁻¹ p`` (Eq. 87)."""
+        """``∂H/∂q_i = P^c_i · [L_i, s_i] - N^c_i(G) · L_i`` (Eq. 88), ``∂H/∂p = M⁻¹ p`` (Eq. 41)."""
         _, L, N, _ = self._kinematics(q)
         Nc = self._subtree_sum(N)
         F = np.einsum("bnij,bnj->bni", Nc, L)

@@ -327,7 +327,7 @@ def forward1(q, v, tau, parent, screws, mass, com, Ic, G, qdd):
 
 @njit(**JIT)
 def dH1(q, p, parent, screws, mass, com, Ic, G, dq, qd):
-    """``∂H/∂q_i = P^c_i · [L_i, s_i] - L_i · N^c_i G`` (Eq. 88), ``q̇ = M⁻¹ p`` (Eq. 87)."""
+    """``∂H/∂q_i = P^c_i · [L_i, s_i] - L_i · N^c_i G`` (Eq. 88), ``q̇ = M⁻¹ p`` (Eq. 41)."""
     n = q.shape[0]
     L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
     kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
