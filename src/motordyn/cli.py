@@ -131,8 +131,10 @@ def _simulate(args):
     except (ValueError, OSError) as e:      # bad values, unknown names, unwritable paths
         print(f"{prog}: error: {e}".replace("\n", " "), file=sys.stderr)
         return 2
-    for w in dict.fromkeys(str(w.message) for w in caught):
-        print(f"warning: {w}", file=sys.stderr)
+    from .simulate import SimulationDiverged
+    for w in dict.fromkeys(str(w.message) for w in caught
+                           if args.json or not issubclass(w.category, SimulationDiverged)):
+        print(f"warning: {w}", file=sys.stderr)        # (the summary reports a divergence)
     t_final = exp.t_final if args.t_final is None else args.t_final
     dt = exp.dt if args.dt is None else args.dt
     diverged = bool(traj.diverged.any())
@@ -169,9 +171,10 @@ def _add_simulate(sub):
 
     sim = sub.add_parser(
         "simulate", help="run one of the article's Section 7 experiments",
-        description="Run a preset of the article's Section 7 (Figs. 3-9) and print its metrics. "
-                    "Angles are joint angles in rad. Exit status 0 on a completed run, 1 if the "
-                    "run diverged, 2 on bad input.",
+        description="Run a preset of the article's Section 7 (Figs. 3-9) and print its metrics.\n"
+                    "Angles are joint angles in rad (the 2-DOF presets convert the article's\n"
+                    "absolute angles: q = (θ1, θ2 - θ1)). Exit status 0 on a completed run,\n"
+                    "1 if the run diverged, 2 on bad input.",
         epilog="presets: " + ", ".join(NAMES) + "\n\nexamples:\n"
                "  motordyn simulate pd_2dof\n"
                "  motordyn simulate ismc_4dof --backend pinocchio --disturbance matched --json\n"
@@ -209,6 +212,33 @@ def _add_simulate(sub):
     sim.set_defaults(run=_simulate)
 
 
+# ------------------------------------------------------------------------------ bench
+def _bench(args):
+    from . import bench
+
+    result = bench.run(quick=args.quick, out_dir=args.out,
+                       progress=lambda msg: print(msg, file=sys.stderr, flush=True))
+    print(bench.to_json(result) if args.json else bench.format_report(result))
+    return 0
+
+
+def _add_bench(sub):
+    """The ``bench`` subcommand: GA backend vs Pinocchio, as ratios (:mod:`motordyn.bench`)."""
+    b = sub.add_parser(
+        "bench", help="time the GA backend against Pinocchio (ratios measured in the same run)",
+        description="Time every term of the GA backend against Pinocchio's raw calls in a Python "
+                    "loop, in the same run, and print the ratios GA/Pinocchio, the scaling slopes "
+                    "and the goals. --quick: a run of well under a minute (after compilation).",
+        epilog="examples:\n  motordyn bench --quick\n  motordyn bench --quick --out bench-out --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    b.add_argument("--quick", action="store_true",
+                   help="fewer robots, batches up to 1000, no memory or cold-compile measurement")
+    b.add_argument("--out", metavar="DIR", default=None,
+                   help="write bench[_quick].{md,csv,json,png} to DIR")
+    b.add_argument("--json", action="store_true", help="print the result as JSON")
+    b.set_defaults(run=_bench)
+
+
 def main(argv=None):
     """Entry point of the ``motordyn`` command."""
     parser = _Parser(prog="motordyn", description="Motor-algebra robot dynamics, checked against Pinocchio.")
@@ -228,6 +258,7 @@ def main(argv=None):
     chk.add_argument("--json", action="store_true", help="print the reports as JSON")
     chk.set_defaults(run=_check)
     _add_simulate(sub)
+    _add_bench(sub)
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:
         parser.error("--states must be at least 1")

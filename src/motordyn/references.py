@@ -31,8 +31,9 @@ class Constant:
 class Sinusoid:
     """A smooth periodic reference ``q_d(t) = c + A ⊙ sin(ω t + φ)``, per joint.
 
-    Started from rest at ``c + A sin φ``: a smooth, non-constant trajectory whose
-    velocity and acceleration are exact.
+    It starts at ``c + A sin φ`` with velocity ``A ω cos φ`` (at rest only where
+    ``φ = ±π/2``): a smooth, non-constant trajectory whose velocity and acceleration are
+    exact.
 
     Parameters
     ----------

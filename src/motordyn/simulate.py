@@ -20,6 +20,8 @@ __all__ = ["Trajectory", "simulate", "SimulationDiverged", "INTEGRATORS", "COORD
 
 INTEGRATORS = ("euler", "symplectic", "rk4")
 COORDINATES = ("canonical", "joint")
+#: fixed-point iterations of the implicit symplectic Euler step: cap and relative tolerance
+SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL = 50, 1e-13
 
 
 class SimulationDiverged(RuntimeWarning):
@@ -129,8 +131,11 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     control_dt : float, optional
         Control period (s), a multiple of ``dt`` (default ``dt``).
     integrator : {"euler", "symplectic", "rk4"}
-        Explicit Euler; semi-implicit Euler (momentum first, then position with the new
-        momentum -- symplectic for separable Hamiltonians); classical Runge-Kutta 4.
+        Explicit Euler; symplectic Euler on ``(q, p)`` (``p' = p + dt ṗ(q, p')``, then
+        ``q' = q + dt q̇(q, p')``, implicit in ``p'`` and solved by fixed-point iteration, so
+        it stays symplectic for the non-separable ``H = ½ pᵀ M(q)⁻¹ p + V(q)``; with
+        ``coords="joint"`` the same step is taken through ``p = M(q) q̇``); classical
+        Runge-Kutta 4.
     coords : {"canonical", "joint"}
         Integrate ``(q, p)`` (Eqs. 34, 36) or ``(q, q̇)`` (Eqs. 119-120).
     disturbance : callable, optional
@@ -174,25 +179,78 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             return q, v
         return q + noise[0] * rng.standard_normal(q.shape), v + noise[1] * rng.standard_normal(v.shape)
 
+    def hamilton(t, q, p, u):                # (q̇, ṗ) by Hamilton's equations
+        dHdq, qd = plant._hamiltonian_gradient(q, p)
+        return qd, u + dist(t, q, qd) - dHdq
+
+    def p_velocity(q, p):
+        return plant._solve(q, plant._mass(q), p)
+
     if coords == "canonical":
-        def f(t, q, x, u):                   # x = p;  (q̇, ṗ) by Hamilton's equations
-            dHdq, qd = plant._hamiltonian_gradient(q, x)
-            return qd, u + dist(t, q, qd) - dHdq
+        f = hamilton                         # x = p
         x = plant._momenta(q, v)
-        velocity = lambda q, x: plant._solve(q, plant._mass(q), x)  # noqa: E731
+        velocity = p_velocity
     else:
         def f(t, q, x, u):                   # x = q̇
             return x, plant._forward(q, x, u + dist(t, q, x))
         x = v
         velocity = lambda q, x: x  # noqa: E731
 
+    q_start = q.copy()
+
+    def guarded(fn):
+        """``fn(t, q, x, u)`` with NaN rates on the rows whose ``q`` or ``x`` is not finite.
+
+        Those rows are evaluated at the (valid) initial positions at rest instead, so a run
+        blowing up inside an RK4 stage reaches the divergence check instead of raising
+        (a backend may refuse a NaN mass matrix) or disturbing the other runs.
+        """
+        def g(t, q, x, u):
+            ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
+            if ok.all():
+                return fn(t, q, x, u)
+            keep = ok[:, None]
+            dq, dx = fn(t, np.where(keep, q, q_start), np.where(keep, x, 0.0), u)
+            return np.where(keep, dq, np.nan), np.where(keep, dx, np.nan)
+        return g
+
+    f, hamilton = guarded(f), guarded(hamilton)
+
+    def finite_rows(fn, q, x):
+        """``fn(q, x)`` on the batch rows where both are finite, NaN on the others."""
+        ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
+        if ok.all():
+            return fn(q, x)
+        out = np.full(x.shape, np.nan)
+        if ok.any():
+            out[ok] = fn(q[ok], x[ok])
+        return out
+
+    def symplectic_euler(t, q, p, u):
+        """``p' = p + dt ṗ(q, p')``, ``q' = q + dt q̇(q, p')``: implicit in ``p'``.
+
+        Solved by fixed-point iteration from the explicit guess; the map contracts by
+        ``O(dt |q̇|)``, so a few iterations reach rounding level at the usual steps.
+        """
+        p1 = p + dt * hamilton(t, q, p, u)[1]
+        for _ in range(SYMPLECTIC_MAX_ITER):
+            p2 = p + dt * hamilton(t, q, p1, u)[1]
+            change = np.abs(p2 - p1)
+            p1 = p2
+            ok = np.isfinite(change)         # runs blowing up are left to the divergence check
+            if not ok.any() or change[ok].max() <= SYMPLECTIC_TOL * (1.0 + np.abs(p2[ok]).max()):
+                break
+        return q + dt * finite_rows(p_velocity, q, p1), p1
+
     def step(t, q, x, u):
         if integrator == "euler":
             dq, dx = f(t, q, x, u)
             return q + dt * dq, x + dt * dx
         if integrator == "symplectic":
-            x = x + dt * f(t, q, x, u)[1]
-            return q + dt * velocity(q, x), x
+            if coords == "canonical":
+                return symplectic_euler(t, q, x, u)
+            qn, pn = symplectic_euler(t, q, plant._momenta(q, x), u)
+            return qn, finite_rows(p_velocity, qn, pn)
         k1 = f(t, q, x, u)
         k2 = f(t + dt / 2, q + dt / 2 * k1[0], x + dt / 2 * k1[1], u)
         k3 = f(t + dt / 2, q + dt / 2 * k2[0], x + dt / 2 * k2[1], u)
@@ -221,7 +279,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             break
         with np.errstate(all="ignore"):
             qn, xn = step(t, q, x, u)
-            vn = velocity(qn, xn) if np.all(np.isfinite(xn)) else xn
+            vn = finite_rows(velocity, qn, xn)
         bad = alive & ~(np.all(np.isfinite(qn) & np.isfinite(vn), axis=1)
                         & (np.abs(vn).max(axis=1) <= max_velocity))
         if bad.any():
@@ -230,6 +288,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             if not alive.any():
                 last = i
                 break
+        if not alive.all():                  # stopped runs stay frozen at their last finite state
             keep = alive[:, None]
             qn, xn, vn = np.where(keep, qn, q), np.where(keep, xn, x), np.where(keep, vn, v)
         q, x, v = qn, xn, vn
