@@ -38,7 +38,18 @@ class Disturbance:
     """Base class: a torque ``d(t, q, v)`` of the shape of ``q``; supports ``d1 + d2``."""
 
     def torque(self, t):
-        """The torque at time ``t`` (s), a scalar or an (n,) vector (N·m or N)."""
+        """The torque at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+
+        Returns
+        -------
+        float or ndarray, shape (n,)
+            Torque (N·m or N).
+        """
         raise NotImplementedError
 
     def __call__(self, t, q, v):

@@ -152,7 +152,19 @@ class Experiment:
         return final is None or final() is None
 
     def make_controller(self, reference=None, model=None):
-        """A fresh controller on ``model`` (default the nominal model) and ``reference``."""
+        """A fresh controller on ``model`` (default the nominal model) and ``reference``.
+
+        Parameters
+        ----------
+        reference : callable, optional
+            ``t ↦ (q_d, q̇_d, q̈_d)``; default the preset's.
+        model : Dynamics, optional
+            The controller's model; default the preset's nominal model.
+
+        Returns
+        -------
+        Controller
+        """
         return self.controller(self.model if model is None else model,
                                self.reference if reference is None else reference, **self.gains)
 
@@ -386,6 +398,17 @@ def bangbang_2dof(backend="ga", model_backend=None):
     article writes Eq. 75 in absolute angles).  Euler, ``dt = 1 ms``, 5 s.
 
     The law has no damping: the arm swings about the target and does not settle.
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     return _build("bangbang_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.HamiltonianBangBang,
@@ -401,6 +424,17 @@ def pd_2dof(backend="ga", model_backend=None):
     ``K_p = 150 N·m/rad``, ``K_v = 50 1/s`` (on the momentum error), ``x(0) = 0`` at rest,
     the article's ``θd = (20°, 30°)`` (absolute) as the joint target ``q_d = (20°, 10°)``.
     Euler, ``dt = 1 ms``, 5 s.
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     return _build("pd_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.MomentumPD, gains=dict(kp=150.0, kv=50.0),
@@ -416,6 +450,17 @@ def smc_2dof(backend="ga", model_backend=None):
     joint start ``q(0) = (45°, -35°)``, ``x2(0) = 0``; target: the home position
     ``θd = 0``.  Euler, ``dt = 1 ms``, 10 s (on ``S = 0`` the error obeys ``M q̇ = -q``,
     whose slowest time constant is about 2.1 s).
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     return _build("smc_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.SlidingMode, gains=dict(k=1.0, ks=50.0),
@@ -433,6 +478,17 @@ def bangbang_4dof(backend="ga", model_backend=None):
     with gravity torques 0 and 0.21 N·m, at 0.5 N·m).  Euler, ``dt = 1 ms``, 5 s.
 
     The law has no damping: the pendulum swings (and the azimuths spin) about the target.
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     return _build("bangbang_4dof", "spherical_4dof_regularized", backend, model_backend,
                   controller=ctl.HamiltonianBangBang,
@@ -450,6 +506,17 @@ def ismc_4dof(backend="ga", model_backend=None):
     at rest at ``q = (0, 10°, 0, 10°)`` (not given; from ``θ = 0`` the tiny azimuth
     inertia makes the 1 ms super-twisting loop jump to large surface values).  Euler,
     ``dt = 1 ms``, 5 s; no disturbance unless ``run(disturbance="matched")``.
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     return _build("ismc_4dof", "spherical_4dof_regularized", backend, model_backend,
                   controller=ctl.IntegralSlidingMode, gains=dict(ISMC_GAINS),
@@ -476,6 +543,17 @@ def ismc_tracking_4dof(backend="ga", model_backend=None):
     :func:`tracking_reference_4dof`, a closed curve of the end point traced once every 5 s.
     The robot starts on the reference (``q(0) = q_d(0)``, ``q̇(0) = q̇_d(0)``).  Euler,
     ``dt = 1 ms``, 10 s (two laps).  The error is measured against ``q_d(t)``.
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
     """
     ref = tracking_reference_4dof()
     qd0, vd0, _ = ref(0.0)
