@@ -19,6 +19,7 @@ TERMS = {
     "dH_dq": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[0],
     "dH_dp": lambda d, q, v, a: d.hamiltonian_gradient(q, d.momenta(q, v))[1],
     "momenta": lambda d, q, v, a: d.momenta(q, v),
+    "velocities": lambda d, q, v, a: d.velocities(q, a),
     "local_hamiltonians": lambda d, q, v, a: d.local_hamiltonians(q, v),
     "potential_energy": lambda d, q, v, a: d.potential_energy(q),
 }

@@ -233,7 +233,7 @@ class Dynamics:
         -------
         ndarray, shape (n,) or (B, n)
         """
-        return self._call(lambda q, p: self._solve(q, self._mass(q), p), q=q, p=p)
+        return self._call(self._mass_solve, q=q, p=p)
 
     def body_twists(self, q, v):
         """World-frame twists ``s_j`` of the bodies (Eq. 47), angular-first, shape (..., n_bodies, 6).
@@ -318,7 +318,7 @@ class Dynamics:
         ndarray, shape () or (B,), in J
         """
         def impl(q, p):
-            v = self._solve(q, self._mass(q), p)
+            v = self._mass_solve(q, p)
             return 0.5 * np.einsum("bi,bi->b", p, v) + self._body_energies(q, v)[1].sum(-1)
         return self._call(impl, q=q, p=p)
 
@@ -419,6 +419,10 @@ class Dynamics:
         y = np.linalg.solve(L, b[..., None])
         return np.linalg.solve(np.swapaxes(L, -1, -2), y)[..., 0]
 
+    def _mass_solve(self, q, b):
+        """``M(q)⁻¹ b`` by Cholesky, refusing singular or ill-conditioned ``M``."""
+        return self._solve(q, self._mass(q), b)
+
     def _refuse(self, q, bad):
         """Raise :class:`SingularMassMatrixError` naming the first configuration flagged ``bad``."""
         if np.any(bad):
@@ -429,11 +433,11 @@ class Dynamics:
                 + (f" (batch index {k})" if len(q) > 1 else ""))
 
     def _forward(self, q, v, tau):
-        return self._solve(q, self._mass(q), tau - self._rnea(q, v, np.zeros_like(q)))
+        return self._mass_solve(q, tau - self._rnea(q, v, np.zeros_like(q)))
 
     def _momenta(self, q, v):
         return np.einsum("bij,bj->bi", self._mass(q), v)
 
     def _hamiltonian_gradient(self, q, p):
-        v = self._solve(q, self._mass(q), p)
+        v = self._mass_solve(q, p)
         return self._gravity(q) - np.einsum("bji,bj->bi", self._coriolis(q, v), v), v

@@ -68,6 +68,12 @@ class FastGADynamics(GADynamics):
         self._check(q, diag)
         return out
 
+    def _mass_solve(self, q, b):
+        out, diag = np.empty_like(q), np.empty((len(q), 2))
+        self._k("mass_solve", len(q))(q, np.ascontiguousarray(b), *self._args, out, diag)
+        self._check(q, diag)
+        return out
+
     def _hamiltonian_gradient(self, q, p):
         dq, qd, diag = np.empty_like(q), np.empty_like(q), np.empty((len(q), 2))
         self._k("dH", len(q))(q, p, *self._args, self.G, dq, qd, diag)

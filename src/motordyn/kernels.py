@@ -10,6 +10,8 @@ a body inertia as ``(m, h = m c, I_o)`` so that ``N s = [I_o ω + h × v; m v - 
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 from numba import njit, prange
 
@@ -326,6 +328,14 @@ def forward1(q, v, tau, parent, screws, mass, com, Ic, G, qdd):
 
 
 @njit(**JIT)
+def mass_solve1(q, b, parent, screws, mass, com, Ic, x):
+    """``x = M(q)⁻¹ b`` by Cholesky; returns the factor's diagonal range."""
+    M = np.zeros((q.shape[0], q.shape[0]))
+    mass1(q, parent, screws, mass, com, Ic, M)
+    return _cholesky_solve(M, b, x)
+
+
+@njit(**JIT)
 def dH1(q, p, parent, screws, mass, com, Ic, G, dq, qd):
     """``∂H/∂q_i = P^c_i · [L_i, s_i] - L_i · N^c_i G`` (Eq. 88), ``q̇ = M⁻¹ p`` (Eq. 41)."""
     n = q.shape[0]
@@ -393,6 +403,10 @@ def _drivers():
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = forward1(Q[b], V[b], Tau[b], parent, screws, mass, com, Ic, G, out[b])
 
+    def mass_solve(Q, Bv, parent, screws, mass, com, Ic, out, diag):
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = mass_solve1(Q[b], Bv[b], parent, screws, mass, com, Ic, out[b])
+
     def dH(Q, P, parent, screws, mass, com, Ic, G, dq, qd, diag):
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = dH1(Q[b], P[b], parent, screws, mass, com, Ic, G, dq[b], qd[b])
@@ -409,11 +423,21 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], V[b], parent, screws, mass, com, Ic, g, T[b], Vout[b])
 
-    fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward, dH=dH,
+    fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward,
+               mass_solve=mass_solve, dH=dH,
                momenta=momenta,
                energies=energies)
     return ({k: njit(**JIT)(f) for k, f in fns.items()},
-            {k: njit(parallel=True, **JIT)(f) for k, f in fns.items()})
+            {k: njit(parallel=True, **JIT)(_renamed(f, "_parallel")) for k, f in fns.items()})
+
+
+def _renamed(f, suffix):
+    """A copy of ``f`` under another qualified name: numba's on-disk cache is keyed by the
+    name, so the serial and parallel compilations of one driver must not share it."""
+    g = types.FunctionType(f.__code__, f.__globals__, f.__name__ + suffix, f.__defaults__,
+                           f.__closure__)
+    g.__qualname__ = f.__qualname__ + suffix
+    return g
 
 
 SERIAL, PARALLEL = _drivers()

@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-from .dynamics import Dynamics
+from .dynamics import MAX_CONDITION, Dynamics
 
 __all__ = ["PinocchioDynamics"]
 
@@ -53,9 +53,15 @@ class PinocchioDynamics(Dynamics):
             raise ValueError(f"{path}: joint names differ from Pinocchio's: {sorted(missing)}")
         super().__init__(joint_names, path)
         self.jid = [self.model.getJointId(nm) for nm in self.joint_names]
-        self.iv = np.array([self.model.joints[j].idx_v for j in self.jid])
-        self.rubz = [self.model.joints[j].nq == 2 for j in self.jid]
-        self.iq = [self.model.joints[j].idx_q for j in self.jid]
+        joints = [self.model.joints[j] for j in self.jid]
+        self.iv = np.array([jm.idx_v for jm in joints])          # our joint k ↦ Pinocchio's v index
+        rubz = np.array([jm.nq == 2 for jm in joints])
+        iq = np.array([jm.idx_q for jm in joints])
+        self._plain, self._plain_q = np.flatnonzero(~rubz), iq[~rubz]
+        self._rubz, self._rubz_q = np.flatnonzero(rubz), iq[rubz]
+        self._ix = np.ix_(self.iv, self.iv)
+        self._identity = bool(np.array_equal(self.iv, np.arange(self.n))) and not rubz.any()
+        self._lower = np.tril_indices(self.n, -1)
 
     def _scaled(self, scale):
         other = object.__new__(type(self))
@@ -67,45 +73,81 @@ class PinocchioDynamics(Dynamics):
         return other
 
     # ------------------------------------------------------------ conversions
-    def _q(self, q):
-        out = np.zeros(self.model.nq)
-        for k, (i, c) in enumerate(zip(self.iq, self.rubz)):
-            if c:
-                out[i], out[i + 1] = np.cos(q[k]), np.sin(q[k])
-            else:
-                out[i] = q[k]
+    def _qs(self, q):
+        """Batch of our angles (B, n) → Pinocchio configurations (B, nq): (cos, sin) for RUBZ."""
+        if self._identity:
+            return q
+        out = np.zeros((len(q), self.model.nq))
+        out[:, self._plain_q] = q[:, self._plain]
+        out[:, self._rubz_q] = np.cos(q[:, self._rubz])
+        out[:, self._rubz_q + 1] = np.sin(q[:, self._rubz])
         return out
 
-    def _v(self, v):
-        out = np.zeros(self.model.nv)
-        out[self.iv] = v
+    def _vs(self, v):
+        """Batch of our velocities (B, n) → Pinocchio's order (B, nv)."""
+        if self._identity:
+            return v
+        out = np.empty_like(v)
+        out[:, self.iv] = v
         return out
 
-    def _map(self, fn, *xs):
+    def _back(self, x):
+        """Pinocchio-ordered vector → ours."""
+        return x if self._identity else x[self.iv]
+
+    def _map(self, fn, q, *vs):
         """Apply ``fn(pin_q, pin_v...)`` to every state of a batch; stack the results."""
-        return np.array([fn(self._q(x[0]), *(self._v(y) for y in x[1:])) for x in zip(*xs)])
+        return np.array([fn(*x) for x in zip(self._qs(q), *(self._vs(v) for v in vs))])
 
-    def _sym(self, M):
-        return np.triu(M) + np.triu(M, 1).T
+    def _M(self, q):
+        """Symmetric mass matrix in Pinocchio's order (``crba`` fills the upper triangle)."""
+        M = pin.crba(self.model, self.data, q)
+        M[self._lower] = M.T[self._lower]
+        return M
+
+    def _decompose(self, q):
+        """``crba`` and Pinocchio's Cholesky of ``M``; returns whether ``M`` is well conditioned."""
+        pin.crba(self.model, self.data, q)
+        pin.cholesky.decompose(self.model, self.data)
+        D = self.data.D
+        return D.min() > 0 and D.max() / D.min() <= MAX_CONDITION
 
     # ------------------------------------------------------------ terms
     def _rnea(self, q, v, a):
-        return self._map(lambda q, v, a: pin.rnea(self.model, self.data, q, v, a)[self.iv], q, v, a)
+        return self._map(lambda q, v, a: self._back(pin.rnea(self.model, self.data, q, v, a)), q, v, a)
 
     def _mass(self, q):
-        ix = np.ix_(self.iv, self.iv)
-        return self._map(lambda q: self._sym(pin.crba(self.model, self.data, q))[ix], q)
+        return self._map(lambda q: self._M(q) if self._identity else self._M(q)[self._ix], q)
 
     def _coriolis(self, q, v):
-        ix = np.ix_(self.iv, self.iv)
-        return self._map(lambda q, v: pin.computeCoriolisMatrix(self.model, self.data, q, v)[ix], q, v)
+        C = lambda q, v: pin.computeCoriolisMatrix(self.model, self.data, q, v)  # noqa: E731
+        return self._map(C if self._identity else lambda q, v: C(q, v)[self._ix], q, v)
 
     def _gravity(self, q):
-        return self._map(lambda q: pin.computeGeneralizedGravity(self.model, self.data, q)[self.iv], q)
+        return self._map(lambda q: self._back(pin.computeGeneralizedGravity(self.model, self.data, q)), q)
+
+    def _solved(self, q, fn, *vs):
+        """``fn`` per state after a checked Cholesky of ``M``; refuses singular states."""
+        def one(k, qk, *x):
+            if not self._decompose(qk):
+                self._refuse(q, np.arange(len(q)) == k)
+            return fn(qk, *x)
+        return np.array([one(k, *x) for k, x in enumerate(zip(self._qs(q), *(self._vs(v) for v in vs)))])
+
+    def _mass_solve(self, q, b):
+        return self._solved(q, lambda q, b: self._back(pin.cholesky.solve(self.model, self.data, b)), b)
 
     def _forward(self, q, v, tau):
-        self._solve(q, self._mass(q), tau)        # same singularity check as the GA backend
-        return self._map(lambda q, v, t: pin.aba(self.model, self.data, q, v, t)[self.iv], q, v, tau)
+        return self._solved(q, lambda q, v, t: self._back(pin.aba(self.model, self.data, q, v, t)), v, tau)
+
+    def _hamiltonian_gradient(self, q, p):
+        def grad(q, p):
+            v = pin.cholesky.solve(self.model, self.data, p)
+            C = pin.computeCoriolisMatrix(self.model, self.data, q, v)
+            g = pin.computeGeneralizedGravity(self.model, self.data, q)
+            return np.stack([self._back(g - C.T @ v), self._back(v)])
+        out = self._solved(q, grad, p)
+        return out[:, 0], out[:, 1]
 
     def _kin(self, q, v):
         pin.forwardKinematics(self.model, self.data, q, v)

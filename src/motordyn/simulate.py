@@ -184,7 +184,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         return qd, u + dist(t, q, qd) - dHdq
 
     def p_velocity(q, p):
-        return plant._solve(q, plant._mass(q), p)
+        return plant._mass_solve(q, p)
 
     if coords == "canonical":
         f = hamilton                         # x = p
@@ -274,7 +274,9 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         Q[i, alive], V[i, alive], U[i, alive] = q[alive], v[alive], u[alive]
         R[i] = np.broadcast_to(controller.reference(t)[0], (B, n))
         for k, s in sig.items():
-            S.setdefault(k, np.full((steps + 1, B, s.shape[1]), np.nan))[i, alive] = s[alive]
+            if k not in S:
+                S[k] = np.full((steps + 1, B, s.shape[1]), np.nan)
+            S[k][i, alive] = s[alive]
         if i == steps:
             break
         with np.errstate(all="ignore"):
