@@ -14,7 +14,7 @@ __all__ = ["MODULES", "public_objects", "missing_docstrings", "render"]
 
 #: the public modules, in the order of the reference
 MODULES = ("motordyn", "motordyn.robots", "motordyn.dynamics", "motordyn.ga_dynamics",
-           "motordyn.fast", "motordyn.pin_dynamics", "motordyn.urdf", "motordyn.algebra",
+           "motordyn.fast", "motordyn.pin_dynamics", "motordyn.urdf", "motordyn.algebra", "motordyn.screws",
            "motordyn.consistency", "motordyn.references", "motordyn.controllers",
            "motordyn.disturbances", "motordyn.simulate", "motordyn.metrics",
            "motordyn.experiments", "motordyn.random_urdf", "motordyn.bench", "motordyn.apidoc")

@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from . import algebra as ga
+from .screws import skew
 from .dynamics import Dynamics
 
 __all__ = ["GADynamics"]
@@ -23,14 +24,14 @@ __all__ = ["GADynamics"]
 
 def _crm(s):
     """Matrix of ``x ↦ [s, x]`` (Eq. 20), shape (..., 6, 6)."""
-    w, v = ga._skew(s[..., :3]), ga._skew(s[..., 3:])
+    w, v = skew(s[..., :3]), skew(s[..., 3:])
     z = np.zeros_like(w)
     return np.block([[w, z], [v, w]])
 
 
 def _bar(h):
     """Matrix of ``x ↦ {x, h}`` (Eq. 21) for a fixed wrench ``h``, shape (..., 6, 6)."""
-    a, f = ga._skew(h[..., :3]), ga._skew(h[..., 3:])
+    a, f = skew(h[..., :3]), skew(h[..., 3:])
     return -np.block([[a, f], [f, np.zeros_like(f)]])
 
 
