@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "gp", "reverse", "norm", "exp", "log", "sandwich", "rotor", "translator", "embed", "bivector_part", "sandwich_wrench", "rotation_matrix", "translation", "to_matrix", "from_matrix", "Motor",
+    "gp", "reverse", "norm", "exp", "log", "sandwich", "sandwich_wrench", "rotor", "translator",
+    "embed", "bivector_part", "rotation_matrix", "translation", "to_matrix", "from_matrix", "Motor",
 ]
 
 
