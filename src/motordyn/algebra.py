@@ -137,6 +137,13 @@ def _sinc(x):
     return np.sinc(x / np.pi)
 
 
+def _pitch_coefficient(th):
+    """``(cos θ - sinc θ) / θ²``, by its series ``-1/3 + θ²/30`` below θ = 1e-4."""
+    small = th < 1e-4
+    safe = np.where(small, 1.0, th)
+    return np.where(small, -1.0 / 3.0 + th**2 / 30.0, (np.cos(th) - _sinc(th)) / safe**2)
+
+
 def exp(b):
     """Exponential of a bivector ``B = ω + I v`` in closed form (a screw motion).
 
@@ -156,10 +163,7 @@ def exp(b):
     w, v = b[..., :3], b[..., 3:]
     th = np.linalg.norm(w, axis=-1)
     dot = np.einsum("...i,...i->...", w, v)
-    sc = _sinc(th)
-    small = th < 1e-4
-    safe = np.where(small, 1.0, th)
-    k = np.where(small, -1.0 / 3.0 + th**2 / 30.0, (np.cos(th) - sc) / safe**2)
+    sc, k = _sinc(th), _pitch_coefficient(th)
     return _join(np.cos(th), sc[..., None] * w, -dot * sc, sc[..., None] * v + (dot * k)[..., None] * w)
 
 
@@ -181,12 +185,9 @@ def log(m):
     m = np.where(m[..., :1] < 0, -m, m)
     a0, a, d0, d = _split(m)
     th = np.arctan2(np.linalg.norm(a, axis=-1), a0)
-    sc = _sinc(th)
+    sc, k = _sinc(th), _pitch_coefficient(th)
     w = a / sc[..., None]
     dot = -d0 / sc
-    small = th < 1e-4
-    safe = np.where(small, 1.0, th)
-    k = np.where(small, -1.0 / 3.0 + th**2 / 30.0, (np.cos(th) - sc) / safe**2)
     v = (d - (dot * k)[..., None] * w) / sc[..., None]
     return np.concatenate([w, v], axis=-1)
 
