@@ -1,0 +1,72 @@
+"""The article-figure scripts (comparisons/fig*.py) run, and motordyn.plotting's kinematics is exact."""
+
+import json
+import runpy
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+import motordyn  # noqa: E402
+from motordyn import plotting  # noqa: E402
+
+COMPARISONS = Path(__file__).resolve().parents[1] / "comparisons"
+SCRIPTS = {"fig3_bangbang_2dof": "bangbang_2dof", "fig4_pd_2dof": "pd_2dof",
+           "fig5_smc_2dof": "smc_2dof", "fig7_bangbang_4dof": "bangbang_4dof",
+           "fig8_ismc_4dof": "ismc_4dof", "fig9_ismc_tracking_4dof": "ismc_tracking_4dof"}
+
+
+@pytest.mark.parametrize("script", SCRIPTS)
+def test_script_quick(script, tmp_path, capsys):
+    main = runpy.run_path(str(COMPARISONS / f"{script}.py"))["main"]
+    main(["--quick", "--out", str(tmp_path)])
+    name = SCRIPTS[script]
+    assert (tmp_path / f"{name}.png").stat().st_size > 20_000
+    out = json.loads((tmp_path / f"{name}.json").read_text())
+    assert set(out["backends"]) == {"ga", "pinocchio"}
+    assert out["t_final"] == pytest.approx(plotting.QUICK_T)
+    for s in out["backends"].values():
+        assert np.isfinite(s["final_error"]) and np.isfinite(s["chattering"])
+    assert 0 <= out["max_abs_diff_q"] < 1e-3           # the backends agree over 1 s
+    assert out["assumptions"]
+    printed = capsys.readouterr().out
+    assert printed.count("final_error") == 2 and "chattering" in printed
+
+
+@pytest.mark.parametrize("backend", ["ga", "pinocchio"])
+def test_mass_positions_planar(backend):
+    dyn = motordyn.load("planar_2dof", backend=backend)
+    q = np.random.default_rng(0).uniform(-3, 3, (5, 2))
+    t1, t2 = plotting.absolute_angles_2dof(q).T
+    l1 = l2 = 1.2
+    m1 = np.c_[0 * t1, l1 * np.sin(t1), -l1 * np.cos(t1)]
+    m2 = m1 + np.c_[0 * t2, l2 * np.sin(t2), -l2 * np.cos(t2)]
+    pts = plotting.mass_positions(dyn, q, base=True)
+    np.testing.assert_allclose(pts, np.stack([np.zeros_like(m1), m1, m2], axis=1), atol=1e-12)
+    np.testing.assert_allclose(plotting.mass_positions(dyn, q[0]), pts[0, 1:], atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["ga", "pinocchio"])
+def test_mass_positions_spherical(backend):
+    dyn = motordyn.load("spherical_4dof_regularized", backend=backend)
+    q = np.random.default_rng(1).uniform(-3, 3, (5, 4))
+    def rz(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+    def rx(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+    down = np.array([0.0, 0.0, -1.2])                 # docs/robots.md, l1 = l2 = 1.2 m
+    R1 = [rz(p1) @ rx(t1) for p1, t1 in q[:, :2]]
+    m1 = np.array([R @ down for R in R1])
+    m2 = m1 + np.array([R @ rz(p2) @ rx(t2) @ down for R, (p2, t2) in zip(R1, q[:, 2:])])
+    m = plotting.mass_positions(dyn, q)
+    assert m.shape == (5, 2, 3)                       # only the two bobs carry mass
+    np.testing.assert_allclose(m, np.stack([m1, m2], axis=1), atol=1e-12)
+    other = motordyn.load("spherical_4dof_regularized",
+                          backend="pinocchio" if backend == "ga" else "ga")
+    np.testing.assert_allclose(m, plotting.mass_positions(other, q), atol=1e-12)
