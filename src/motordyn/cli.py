@@ -1,4 +1,4 @@
-"""Command line: ``motordyn check`` and ``motordyn simulate``."""
+"""Command line: ``motordyn check``, ``simulate``, ``bench`` and ``reproduce``."""
 
 from __future__ import annotations
 
@@ -239,6 +239,33 @@ def _add_bench(sub):
     b.set_defaults(run=_bench)
 
 
+# ------------------------------------------------------------------------------ reproduce
+def _reproduce(args):
+    from . import reproduce
+
+    index = reproduce.run(args.out, quick=args.quick, executor="serial" if args.serial else None)
+    print(f"wrote {index} (figures, tables and the benchmark verdict)")
+    return 0
+
+
+def _add_reproduce(sub):
+    """The ``reproduce`` subcommand (:mod:`motordyn.reproduce`)."""
+    r = sub.add_parser(
+        "reproduce", help="regenerate every figure and table of comparisons/, with an index page",
+        description="Run the six figure scripts of comparisons/ (the article's Figs. 3, 4, 5, 7, 8, 9, "
+                    "GA and Pinocchio overlaid) and the controller benchmark, and write PNGs, "
+                    "JSON/CSV/Markdown tables and an index.md linking them.",
+        epilog="examples:\n  motordyn reproduce --out results\n  motordyn reproduce --quick --out /tmp/r",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.add_argument("--out", metavar="DIR", default="motordyn-results",
+                   help="output directory (default motordyn-results)")
+    r.add_argument("--quick", action="store_true",
+                   help="short runs and few seeds: about a minute in all")
+    r.add_argument("--serial", action="store_true",
+                   help="run the benchmark cells in this process (default: a process pool)")
+    r.set_defaults(run=_reproduce)
+
+
 def main(argv=None):
     """Entry point of the ``motordyn`` command."""
     parser = _Parser(prog="motordyn", description="Motor-algebra robot dynamics, checked against Pinocchio.")
@@ -259,6 +286,7 @@ def main(argv=None):
     chk.set_defaults(run=_check)
     _add_simulate(sub)
     _add_bench(sub)
+    _add_reproduce(sub)
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:
         parser.error("--states must be at least 1")
