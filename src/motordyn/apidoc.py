@@ -17,7 +17,7 @@ MODULES = ("motordyn", "motordyn.robots", "motordyn.dynamics", "motordyn.ga_dyna
            "motordyn.fast", "motordyn.pin_dynamics", "motordyn.urdf", "motordyn.algebra", "motordyn.screws",
            "motordyn.consistency", "motordyn.references", "motordyn.controllers",
            "motordyn.disturbances", "motordyn.simulate", "motordyn.metrics",
-           "motordyn.experiments", "motordyn.plotting", "motordyn.random_urdf", "motordyn.bench", "motordyn.reproduce", "motordyn.apidoc")
+           "motordyn.experiments", "motordyn.sweep", "motordyn.plotting", "motordyn.random_urdf", "motordyn.bench", "motordyn.reproduce", "motordyn.apidoc")
 
 
 def _modules():

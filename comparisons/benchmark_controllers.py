@@ -1,0 +1,60 @@
+"""Benchmark every controller on both robots under six scenarios, and judge the article.
+
+Runs :func:`motordyn.sweep.run` (7 controllers x 2 robots x 6 scenarios, ``--seeds``
+seeded initial states per cell, one batched simulation per cell, cells in parallel) and
+writes ``benchmark_controllers.md`` (settings, table, verdict), ``.csv`` (every metric,
+median and 90th percentile) and ``.png`` (grouped bars, log scale) into ``--out``.
+
+    PYTHONPATH=src python comparisons/benchmark_controllers.py --out docs/results
+    PYTHONPATH=src python comparisons/benchmark_controllers.py --quick --out /tmp/bench
+
+Definitions (scenarios, gains, failure criterion, verdict rules): ``motordyn.sweep``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+from motordyn import sweep
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--out", default="docs/results", help="output directory (default docs/results)")
+parser.add_argument("--quick", action="store_true",
+                    help=f"at most {sweep.QUICK_SEEDS} seeds and {sweep.QUICK_T_FINAL:g} s (CI)")
+parser.add_argument("--seeds", type=int, default=50, help="initial states per cell (default 50)")
+parser.add_argument("--t-final", type=float, default=None, help="duration in s (default 5, quick 1)")
+parser.add_argument("--workers", type=int, default=None,
+                    help="worker processes (default os.cpu_count(); 0 = serial, in process)")
+parser.add_argument("--seed", type=int, default=0, help="seed of the initial states and noise")
+
+
+if __name__ == "__main__":          # worker processes are spawned: keep the run behind the guard
+    args = parser.parse_args()
+    workers = os.cpu_count() if args.workers is None else args.workers
+    executor = "serial" if workers == 0 else ProcessPoolExecutor(
+        workers, multiprocessing.get_context("spawn"))
+    start = time.perf_counter()
+    try:
+        rows = sweep.run(seeds=args.seeds, t_final=args.t_final, quick=args.quick,
+                         executor=executor, seed=args.seed)
+    finally:
+        if executor != "serial":
+            executor.shutdown()
+    wall = time.perf_counter() - start
+    note = (f"Wall time {wall:.0f} s on {workers or 1} worker(s) "
+            f"({os.cpu_count()} cores, {platform.processor() or platform.machine()}); "
+            f"sum of the cells' own times {sum(r['wall_s'] for r in rows):.0f} s.")
+    paths = sweep.write_outputs(rows, args.out, note=note)
+    print(sweep.format_table(rows))
+    print("\n## Verdict\n")
+    print(sweep.format_verdict(sweep.verdict(rows)))
+    print()
+    print(sweep.format_diverged(rows))
+    if rows[0]["t_final"] <= 2.0:
+        print("\n(short run: the verdict is a smoke test, not a result)")
+    print(f"\n{note}\nwrote {', '.join(str(p) for p in paths.values())}")
