@@ -1,4 +1,12 @@
-"""The compiled kernels equal the readable reference recursion to 1e-12 relative."""
+"""The compiled kernels equal the readable reference recursion to 1e-12 relative.
+
+Terms computed without a linear solve are compared directly.  Terms that solve ``M x = b``
+(forward dynamics, ``∂H/∂q``, ``∂H/∂p``, velocities) are compared as a linear solve is: the
+two implementations factor the same ``M`` (equal to 1e-15) in different orders, so their
+difference is bounded by ``cond(M)`` times the rounding error; the test requires
+``|x_fast - x_ref| <= 1e-12 · cond(M) · max(1, |x_ref|)`` and, independently of ``cond``,
+a residual ``|M_ref x_fast - b|`` within 1e-12 of ``|M| |x| + |b|``.
+"""
 
 import numpy as np
 import pytest
@@ -6,10 +14,12 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.fast import PARALLEL_BATCH, FastGADynamics  # noqa: E402
+from motordyn import fast as fast_module  # noqa: E402
+from motordyn.fast import FastGADynamics  # noqa: E402
 from motordyn.ga_dynamics import GADynamics  # noqa: E402
 from motordyn.random_urdf import write_random_urdf  # noqa: E402
 
+SOLVES = {"forward_dynamics", "dH_dq", "dH_dp", "velocities"}
 TERMS = {
     "inverse_dynamics": lambda d, q, v, a: d.inverse_dynamics(q, v, a),
     "mass_matrix": lambda d, q, v, a: d.mass_matrix(q),
@@ -25,15 +35,28 @@ TERMS = {
 }
 
 
+@pytest.fixture(autouse=True)
+def small_parallel_batches(monkeypatch):
+    """Run the prange-parallel drivers from 64 states on, so both kinds are tested below."""
+    monkeypatch.setattr(fast_module, "PARALLEL_BATCH", 64)
+
+
 def assert_same(model, seed):
     ref, fast = GADynamics(model), FastGADynamics(model)
     rng = np.random.default_rng(seed)
-    for B in (1, PARALLEL_BATCH):                       # serial and parallel drivers
+    for B in (1, 63, 64):                               # serial and parallel drivers
         q, v, a = rng.uniform(-np.pi, np.pi, (3, B, model.n))
+        M = ref.mass_matrix(q)
+        cond = np.linalg.cond(M)[:, None]
         for name, f in TERMS.items():
             x, y = f(fast, q, v, a), f(ref, q, v, a)
-            err = np.abs(x - y).max() / max(1.0, np.abs(y).max())
+            scale = cond if name in SOLVES else 1.0
+            err = (np.abs(x - y) / (scale * np.maximum(1.0, np.abs(y).max()))).max()
             assert err <= 1e-12, f"{model.name} {name} B={B}: {err:.2e}"
+        x = fast.velocities(q, a)                       # backward error of the compiled solve
+        res = np.abs(np.einsum("bij,bj->bi", M, x) - a).max(-1)
+        bound = np.abs(M).max((1, 2)) * np.abs(x).max(-1) + np.abs(a).max(-1)
+        assert (res <= 1e-12 * bound).all(), f"{model.name} velocities residual"
 
 
 @pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
