@@ -104,32 +104,20 @@ def _dot6(a, b):
 
 
 # ------------------------------------------------------------------ kinematics
-#: states per workspace in the batch drivers (a chunk is one task of the parallel loop)
-CHUNK = 256
-
-
 @njit(**JIT)
-def workspace(n):
-    """Scratch arrays for one state at a time, allocated once per chunk of a batch.
-
-    ``(L, h, Io, s, sd, f, D, E, R, t, w, tw, c, P, br, mc, hc, Ioc)``: lines, first moments,
-    origin inertias, twists, accelerations, forces, motors, and small temporaries.
-    """
-    return (np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)),
-            np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 8)), np.empty(8), np.empty((3, 3)),
-            np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(6), np.empty(6),
-            np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3)))
-
-
-@njit(**JIT)
-def kinematics(q, parent, screws, mass, com, Ic, ws):
-    """World lines ``L`` (n, 6), first moments ``h`` (n, 3), inertias about the origin ``Io``,
-    written into the workspace ``ws`` (which also holds the motors ``oD_i``).
+def kinematics(q, parent, screws, mass, com, Ic, L, h, Io):
+    """World lines ``L`` (n, 6), first moments ``h`` (n, 3), inertias about the origin ``Io``.
 
     ``oD_i = oD_λ(i) exp(-½ q_i L_i(0))`` (Eqs. 7, 9); ``L_i = oD_i L_i(0) oD̃_i`` (Eq. 17).
     """
     n = q.shape[0]
-    L, h, Io, D, E, R, t, w, tw, c = ws[0], ws[1], ws[2], ws[6], ws[7], ws[8], ws[9], ws[10], ws[11], ws[12]
+    D = np.empty((n, 8))
+    E = np.empty(8)
+    R = np.empty((3, 3))
+    t = np.empty(3)
+    w = np.empty(3)
+    tw = np.empty(3)
+    c = np.empty(3)
     for i in range(n):
         L0 = screws[i]
         revolute = L0[0] * L0[0] + L0[1] * L0[1] + L0[2] * L0[2] > 0.5
@@ -172,10 +160,9 @@ def _twists(v, parent, L, s):
 
 
 @njit(**JIT)
-def _composite(parent, mass, h, Io, ws):
+def _composite(parent, mass, h, Io):
     """Subtree sums ``(m^c, h^c, I_o^c)``: the composite inertia ``N^c`` (backward pass)."""
-    mc, hc, Ioc = ws[15], ws[16], ws[17]
-    mc[:], hc[:], Ioc[:] = mass, h, Io
+    mc, hc, Ioc = mass.copy(), h.copy(), Io.copy()
     for i in range(parent.shape[0] - 1, -1, -1):
         p = parent[i]
         if p >= 0:
@@ -187,11 +174,13 @@ def _composite(parent, mass, h, Io, ws):
 
 # ------------------------------------------------------------------ terms, one state
 @njit(**JIT)
-def rnea1(q, v, a, parent, screws, mass, com, Ic, G, tau, ws):
+def rnea1(q, v, a, parent, screws, mass, com, Ic, G, tau):
     """``τ_i = L_i · Σ_{j ⪰ i} (N_j(ṡ_j - G) + {s_j, N_j s_j})`` (Eqs. 44-55)."""
     n = q.shape[0]
-    kinematics(q, parent, screws, mass, com, Ic, ws)
-    L, h, Io, s, sd, f, P, br = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[13], ws[14]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
+    s, sd, f = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    P, br = np.empty(6), np.empty(6)
     _twists(v, parent, L, s)
     for i in range(n):
         p = parent[i]
@@ -209,12 +198,11 @@ def rnea1(q, v, a, parent, screws, mass, com, Ic, G, tau, ws):
 
 
 @njit(**JIT)
-def _mass_from(parent, mass, M, ws):
+def _mass_from(parent, L, mass, h, Io, M):
     """``M_ij = L_i · N^c_j L_j`` for ``i ⪯ j`` (composite inertia); returns ``N^c``."""
     n = parent.shape[0]
-    L = ws[0]
-    mc, hc, Ioc = _composite(parent, mass, ws[1], ws[2], ws)
-    F = ws[14]
+    mc, hc, Ioc = _composite(parent, mass, h, Io)
+    F = np.empty(6)
     for j in range(n):
         _apply_N(mc[j], hc[j], Ioc[j], L[j], F)
         i = j
@@ -225,10 +213,12 @@ def _mass_from(parent, mass, M, ws):
 
 
 @njit(**JIT)
-def mass1(q, parent, screws, mass, com, Ic, M, ws):
-    kinematics(q, parent, screws, mass, com, Ic, ws)
+def mass1(q, parent, screws, mass, com, Ic, M):
+    n = q.shape[0]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
     M[:, :] = 0.0
-    _mass_from(parent, mass, M, ws)
+    _mass_from(parent, L, mass, h, Io, M)
 
 
 @njit(**JIT)
@@ -243,14 +233,15 @@ def _N6(m, h, Io, N):
 
 
 @njit(**JIT)
-def coriolis1(q, v, parent, screws, mass, com, Ic, C, ws):
+def coriolis1(q, v, parent, screws, mass, com, Ic, C):
     """Christoffel-consistent ``C``: ``C_ij = L_i · (N^c_k L̇_j + B^c_k L_j)``, ``k`` the outer one.
 
     ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})`` (see ``docs/dynamics.md``).
     """
     n = q.shape[0]
-    kinematics(q, parent, screws, mass, com, Ic, ws)
-    L, h, Io, s = ws[0], ws[1], ws[2], ws[3]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
+    s = np.empty((n, 6))
     _twists(v, parent, L, s)
     Nc, Bc = np.empty((n, 6, 6)), np.zeros((n, 6, 6))
     e, col, P = np.zeros(6), np.empty(6), np.empty(6)
@@ -327,33 +318,33 @@ def _cholesky_solve(M, b, x):
 
 
 @njit(**JIT)
-def forward1(q, v, tau, parent, screws, mass, com, Ic, G, qdd, ws):
+def forward1(q, v, tau, parent, screws, mass, com, Ic, G, qdd):
     """``q̈ = M⁻¹ (τ - C q̇ - g)`` by Cholesky; returns the factor's diagonal range."""
     n = q.shape[0]
     b, M = np.empty(n), np.zeros((n, n))
-    rnea1(q, v, np.zeros(n), parent, screws, mass, com, Ic, G, b, ws)
-    _mass_from(parent, mass, M, ws)                  # same configuration: kinematics reused
+    rnea1(q, v, np.zeros(n), parent, screws, mass, com, Ic, G, b)
+    mass1(q, parent, screws, mass, com, Ic, M)
     return _cholesky_solve(M, tau - b, qdd)
 
 
 @njit(**JIT)
-def mass_solve1(q, b, parent, screws, mass, com, Ic, x, ws):
+def mass_solve1(q, b, parent, screws, mass, com, Ic, x):
     """``x = M(q)⁻¹ b`` by Cholesky; returns the factor's diagonal range."""
     M = np.zeros((q.shape[0], q.shape[0]))
-    mass1(q, parent, screws, mass, com, Ic, M, ws)
+    mass1(q, parent, screws, mass, com, Ic, M)
     return _cholesky_solve(M, b, x)
 
 
 @njit(**JIT)
-def dH1(q, p, parent, screws, mass, com, Ic, G, dq, qd, ws):
+def dH1(q, p, parent, screws, mass, com, Ic, G, dq, qd):
     """``∂H/∂q_i = P^c_i · [L_i, s_i] - L_i · N^c_i G`` (Eq. 88), ``q̇ = M⁻¹ p`` (Eq. 41)."""
     n = q.shape[0]
-    kinematics(q, parent, screws, mass, com, Ic, ws)
-    L, h, Io = ws[0], ws[1], ws[2]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
     M = np.zeros((n, n))
-    mc, hc, Ioc = _mass_from(parent, mass, M, ws)
+    mc, hc, Ioc = _mass_from(parent, L, mass, h, Io, M)
     rng = _cholesky_solve(M, p, qd)
-    s, P, br, NG = ws[3], ws[4], ws[13], np.empty(6)
+    s, P, br, NG = np.empty((n, 6)), np.empty((n, 6)), np.empty(6), np.empty(6)
     _twists(qd, parent, L, s)
     for i in range(n):
         _apply_N(mass[i], h[i], Io[i], s[i], P[i])
@@ -368,11 +359,12 @@ def dH1(q, p, parent, screws, mass, com, Ic, G, dq, qd, ws):
 
 
 @njit(**JIT)
-def momenta1(q, v, parent, screws, mass, com, Ic, p, ws):
+def momenta1(q, v, parent, screws, mass, com, Ic, p):
     """``p_i = L_i · Σ_{j ⪰ i} N_j s_j`` (Eq. 57)."""
     n = q.shape[0]
-    kinematics(q, parent, screws, mass, com, Ic, ws)
-    L, h, Io, s, P = ws[0], ws[1], ws[2], ws[3], ws[4]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
+    s, P = np.empty((n, 6)), np.empty((n, 6))
     _twists(v, parent, L, s)
     for i in range(n):
         _apply_N(mass[i], h[i], Io[i], s[i], P[i])
@@ -383,11 +375,12 @@ def momenta1(q, v, parent, screws, mass, com, Ic, p, ws):
 
 
 @njit(**JIT)
-def energies1(q, v, parent, screws, mass, com, Ic, g, T, V, ws):
+def energies1(q, v, parent, screws, mass, com, Ic, g, T, V):
     """Per-body ``T_j = ½ P_j · s_j`` (Eq. 12) and ``V_j = -g · h_j`` (``h_j = m_j c_j``)."""
     n = q.shape[0]
-    kinematics(q, parent, screws, mass, com, Ic, ws)
-    L, h, Io, s, P = ws[0], ws[1], ws[2], ws[3], ws[13]
+    L, h, Io = np.empty((n, 6)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kinematics(q, parent, screws, mass, com, Ic, L, h, Io)
+    s, P = np.empty((n, 6)), np.empty(6)
     _twists(v, parent, L, s)
     for i in range(n):
         _apply_N(mass[i], h[i], Io[i], s[i], P)
@@ -397,57 +390,38 @@ def energies1(q, v, parent, screws, mass, com, Ic, g, T, V, ws):
 
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
-    """Serial and parallel batch loops over the one-state kernels, a workspace per chunk."""
+    """Serial and parallel batch loops over the one-state kernels."""
     def rnea(Q, V, A, parent, screws, mass, com, Ic, G, out):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                rnea1(Q[b], V[b], A[b], parent, screws, mass, com, Ic, G, out[b], ws)
+        for b in prange(Q.shape[0]):
+            rnea1(Q[b], V[b], A[b], parent, screws, mass, com, Ic, G, out[b])
 
     def mass_matrix(Q, parent, screws, mass, com, Ic, out):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                mass1(Q[b], parent, screws, mass, com, Ic, out[b], ws)
+        for b in prange(Q.shape[0]):
+            mass1(Q[b], parent, screws, mass, com, Ic, out[b])
 
     def forward(Q, V, Tau, parent, screws, mass, com, Ic, G, out, diag):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                diag[b, 0], diag[b, 1] = forward1(Q[b], V[b], Tau[b], parent, screws, mass, com, Ic,
-                                                  G, out[b], ws)
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = forward1(Q[b], V[b], Tau[b], parent, screws, mass, com, Ic, G, out[b])
 
     def mass_solve(Q, Bv, parent, screws, mass, com, Ic, out, diag):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                diag[b, 0], diag[b, 1] = mass_solve1(Q[b], Bv[b], parent, screws, mass, com, Ic,
-                                                     out[b], ws)
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = mass_solve1(Q[b], Bv[b], parent, screws, mass, com, Ic, out[b])
 
     def dH(Q, P, parent, screws, mass, com, Ic, G, dq, qd, diag):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                diag[b, 0], diag[b, 1] = dH1(Q[b], P[b], parent, screws, mass, com, Ic, G, dq[b],
-                                             qd[b], ws)
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = dH1(Q[b], P[b], parent, screws, mass, com, Ic, G, dq[b], qd[b])
 
     def coriolis(Q, V, parent, screws, mass, com, Ic, out):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                coriolis1(Q[b], V[b], parent, screws, mass, com, Ic, out[b], ws)
+        for b in prange(Q.shape[0]):
+            coriolis1(Q[b], V[b], parent, screws, mass, com, Ic, out[b])
 
     def momenta(Q, V, parent, screws, mass, com, Ic, out):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                momenta1(Q[b], V[b], parent, screws, mass, com, Ic, out[b], ws)
+        for b in prange(Q.shape[0]):
+            momenta1(Q[b], V[b], parent, screws, mass, com, Ic, out[b])
 
     def energies(Q, V, parent, screws, mass, com, Ic, g, T, Vout):
-        for c in prange((Q.shape[0] + CHUNK - 1) // CHUNK):
-            ws = workspace(Q.shape[1])
-            for b in range(c * CHUNK, min(Q.shape[0], (c + 1) * CHUNK)):
-                energies1(Q[b], V[b], parent, screws, mass, com, Ic, g, T[b], Vout[b], ws)
+        for b in prange(Q.shape[0]):
+            energies1(Q[b], V[b], parent, screws, mass, com, Ic, g, T[b], Vout[b])
 
     fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward,
                mass_solve=mass_solve, dH=dH,
