@@ -53,7 +53,14 @@ __all__ = ["Experiment", "get", "list_names", "NAMES", "ASSUMPTIONS", "summary",
            "pd_2dof", "smc_2dof", "bangbang_4dof", "ismc_4dof", "ismc_tracking_4dof"]
 
 BACKENDS = ("ga", "pinocchio")
-_UNSET = object()
+class _Unset:
+    """Marks an argument left to the preset's setting (a stable repr for the API reference)."""
+
+    def __repr__(self):
+        return "<preset>"
+
+
+_UNSET = _Unset()
 DEG = math.pi / 180
 
 #: the article's fixed point of Sect. 7.4, ``x_d = [π/12, 5π/36, π/6, π/9]`` (rad)
