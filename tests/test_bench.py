@@ -50,17 +50,21 @@ def test_slopes_and_goals_on_synthetic_rows():
     rows = [dict(robot=f"chain{n}", n=n, op="mass_matrix", B=100, ga_us_per_state=n ** 2.0,
                  pin_us_per_call=n ** 1.0, ratio=n ** 1.0) for n in (8, 16, 32, 64)]
     rows += [dict(robot="ur5", n=6, op="mass_matrix", B=B, ga_us_per_state=1.0,
-                  pin_us_per_call=1.0, ratio=ratio) for B, ratio in ((1, 2.0), (100, 0.4))]
+                  pin_us_per_call=1.0, ratio=ratio) for B, ratio in ((1, 2.0), (10000, 0.4))]
     s = bench.slopes(rows)
-    assert s["B"] == 100 and s["n"] == [8, 16, 32, 64]
+    assert s["B"] == 100 and s["n"] == [8, 16, 32, 64]       # the largest batch of the chains
     assert s["ops"]["mass_matrix"]["ga"] == pytest.approx(2.0)
     assert s["ops"]["mass_matrix"]["pin"] == pytest.approx(1.0)
     goals = {g["key"]: g for g in bench.evaluate_goals(dict(rows=rows, slopes=s))}
     assert goals["slope:mass_matrix"]["status"] == "PASS"
     assert goals["ratio:ur5:mass_matrix:large"]["status"] == "PASS (stretch)"
-    assert "B=100" in goals["ratio:ur5:mass_matrix:large"]["note"]
+    assert goals["ratio:ur5:mass_matrix:large"]["note"] == "B=10000"
     assert goals["ratio:ur5:inverse_dynamics:1"]["status"] == "n/a"
     assert goals["memory:mass_matrix"]["status"] == "n/a"
+    small = [dict(r, B=1000) if r["B"] == 10000 else r for r in rows]    # a quick run: no B=10000
+    g = {g["key"]: g for g in bench.evaluate_goals(dict(rows=small, slopes=s))}
+    assert g["ratio:ur5:mass_matrix:large"]["status"] == "n/a"
+    assert "measured at B=1000 only: 0.400" in g["ratio:ur5:mass_matrix:large"]["note"]
 
 
 def test_bad_op_is_refused():

@@ -513,7 +513,7 @@ def slopes(rows, fit_range=FIT_RANGE, B=None):
     fit_range : (int, int)
         Chains with ``fit_range[0] <= n <= fit_range[1]`` enter the fit.
     B : int, optional
-        Batch size to fit on (default: the largest measured batch ≥ 100).
+        Batch size to fit on (default: the chains' largest measured batch ≥ 100).
 
     Returns
     -------
@@ -521,7 +521,7 @@ def slopes(rows, fit_range=FIT_RANGE, B=None):
         ``{"B": int, "n": [...], "ops": {op: {"ga": slope, "pin": slope}}}``; a slope is
         ``None`` with fewer than two chain sizes.
     """
-    B = _fit_batch(rows) if B is None else B
+    B = _fit_batch([r for r in rows if r["robot"].startswith("chain")]) if B is None else B
     out = {"B": B, "n": [], "ops": {}}
     for op in dict.fromkeys(r["op"] for r in rows):
         sel = sorted((r for r in rows if r["op"] == op and r["B"] == B and r["robot"].startswith("chain")
@@ -558,7 +558,8 @@ def evaluate_goals(result):
     list of dict
         One per entry of :data:`GOALS`: ``key``, ``description``, ``value``, ``goal``,
         ``stretch``, ``status`` (``"PASS (stretch)"``, ``"PASS"``, ``"FAIL"`` or ``"n/a"``
-        when not measured) and ``note``.
+        when not measured; the large-batch goals need ``B = 10000``, the quick run's
+        largest batch is only noted) and ``note``.
     """
     rows = result["rows"]
     ur5_B = sorted({r["B"] for r in rows if r["robot"] == "ur5"})
@@ -570,7 +571,11 @@ def evaluate_goals(result):
             robot, op, which = rest
             B = ur5_B[-1] if which == "large" else int(which)
             value = _ratio_at(rows, robot, op, B)
-            note = f"B={B}" + (" (goal is stated at B=10000)" if which == "large" and B != 10000 else "")
+            note = f"B={B}"
+            if which == "large" and B < FULL_BATCHES[-1]:     # not the batch the goal is stated at
+                note = (f"goal is stated at B={FULL_BATCHES[-1]}; measured at B={B} only"
+                        + (f": {value:.3f}" if value is not None else ""))
+                value = None
         elif kind == "slope":
             s = result.get("slopes", {})
             value = s.get("ops", {}).get(rest[0], {}).get("ga")
