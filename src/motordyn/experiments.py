@@ -376,6 +376,27 @@ ASSUMPTIONS = {
 }
 
 
+_PRESET_DOC = """
+
+    Parameters
+    ----------
+    backend : {"ga", "pinocchio"}
+        Backend of the plant.
+    model_backend : {"ga", "pinocchio"}, optional
+        Backend of the controller's model (default: ``backend``).
+
+    Returns
+    -------
+    Experiment
+    """
+
+
+def _preset(fn):
+    """Append the presets' shared Parameters and Returns sections to ``fn``'s docstring."""
+    fn.__doc__ = fn.__doc__.rstrip() + _PRESET_DOC
+    return fn
+
+
 def _check_backends(backend, model_backend):
     model_backend = backend if model_backend is None else model_backend
     for name, b in (("backend", backend), ("model_backend", model_backend)):
@@ -394,6 +415,7 @@ def _build(name, robot, backend, model_backend, **kw):
                       assumptions=tuple(ASSUMPTIONS[name]), **kw)
 
 
+@_preset
 def bangbang_2dof(backend="ga", model_backend=None):
     """Hamiltonian Bang-Bang on the planar 2-DOF arm (Fig. 3, Sect. 7.1, Eqs. 80-85).
 
@@ -405,17 +427,6 @@ def bangbang_2dof(backend="ga", model_backend=None):
     article writes Eq. 75 in absolute angles).  Euler, ``dt = 1 ms``, 5 s.
 
     The law has no damping: the arm swings about the target and does not settle.
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     return _build("bangbang_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.HamiltonianBangBang,
@@ -425,23 +436,13 @@ def bangbang_2dof(backend="ga", model_backend=None):
                   t_final=5.0)
 
 
+@_preset
 def pd_2dof(backend="ga", model_backend=None):
     """Decentralized momentum PD on the planar 2-DOF arm (Fig. 4, Sect. 7.2.1, Eq. 90).
 
     ``K_p = 150 N·m/rad``, ``K_v = 50 1/s`` (on the momentum error), ``x(0) = 0`` at rest,
     the article's ``θd = (20°, 30°)`` (absolute) as the joint target ``q_d = (20°, 10°)``.
     Euler, ``dt = 1 ms``, 5 s.
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     return _build("pd_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.MomentumPD, gains=dict(kp=150.0, kv=50.0),
@@ -450,6 +451,7 @@ def pd_2dof(backend="ga", model_backend=None):
                   t_final=5.0)
 
 
+@_preset
 def smc_2dof(backend="ga", model_backend=None):
     """Decentralized sliding modes on the planar 2-DOF arm (Fig. 5, Sect. 7.2.2, Eq. 91).
 
@@ -457,17 +459,6 @@ def smc_2dof(backend="ga", model_backend=None):
     joint start ``q(0) = (45°, -35°)``, ``x2(0) = 0``; target: the home position
     ``θd = 0``.  Euler, ``dt = 1 ms``, 10 s (on ``S = 0`` the error obeys ``M q̇ = -q``,
     whose slowest time constant is about 2.1 s).
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     return _build("smc_2dof", "planar_2dof", backend, model_backend,
                   controller=ctl.SlidingMode, gains=dict(k=1.0, ks=50.0),
@@ -475,6 +466,7 @@ def smc_2dof(backend="ga", model_backend=None):
                   reference=Constant(np.zeros(2)), t_final=10.0)
 
 
+@_preset
 def bangbang_4dof(backend="ga", model_backend=None):
     """Hamiltonian Bang-Bang on the double spherical pendulum (Fig. 7, Sect. 7.3).
 
@@ -485,17 +477,6 @@ def bangbang_4dof(backend="ga", model_backend=None):
     with gravity torques 0 and 0.21 N·m, at 0.5 N·m).  Euler, ``dt = 1 ms``, 5 s.
 
     The law has no damping: the pendulum swings (and the azimuths spin) about the target.
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     return _build("bangbang_4dof", "spherical_4dof_regularized", backend, model_backend,
                   controller=ctl.HamiltonianBangBang,
@@ -504,6 +485,7 @@ def bangbang_4dof(backend="ga", model_backend=None):
                   t_final=5.0)
 
 
+@_preset
 def ismc_4dof(backend="ga", model_backend=None):
     """Computed torque + integral sliding modes with super-twisting (Fig. 8, Sect. 7.4).
 
@@ -513,17 +495,6 @@ def ismc_4dof(backend="ga", model_backend=None):
     at rest at ``q = (0, 10°, 0, 10°)`` (not given; from ``θ = 0`` the tiny azimuth
     inertia makes the 1 ms super-twisting loop jump to large surface values).  Euler,
     ``dt = 1 ms``, 5 s; no disturbance unless ``run(disturbance="matched")``.
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     return _build("ismc_4dof", "spherical_4dof_regularized", backend, model_backend,
                   controller=ctl.IntegralSlidingMode, gains=dict(ISMC_GAINS),
@@ -543,6 +514,7 @@ def tracking_reference_4dof():
                     phase=np.array([0.0, math.pi / 2, math.pi / 2, 0.0]))
 
 
+@_preset
 def ismc_tracking_4dof(backend="ga", model_backend=None):
     """The integral sliding mode of Sect. 7.4 tracking a smooth 3-D curve (Fig. 9).
 
@@ -550,17 +522,6 @@ def ismc_tracking_4dof(backend="ga", model_backend=None):
     :func:`tracking_reference_4dof`, a closed curve of the end point traced once every 5 s.
     The robot starts on the reference (``q(0) = q_d(0)``, ``q̇(0) = q̇_d(0)``).  Euler,
     ``dt = 1 ms``, 10 s (two laps).  The error is measured against ``q_d(t)``.
-
-    Parameters
-    ----------
-    backend : {"ga", "pinocchio"}
-        Backend of the plant.
-    model_backend : {"ga", "pinocchio"}, optional
-        Backend of the controller's model (default: ``backend``).
-
-    Returns
-    -------
-    Experiment
     """
     ref = tracking_reference_4dof()
     qd0, vd0, _ = ref(0.0)
