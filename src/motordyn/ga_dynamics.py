@@ -107,11 +107,15 @@ class GADynamics(Dynamics):
         _, L, N, _ = self._kinematics(q)
         return -ga.pair(self._subtree_sum(N) @ self.G, L)                   # Eqs. 52-54: -N_j(G)·L_i
 
-    def _mass(self, q):
-        _, L, N, _ = self._kinematics(q)
-        F = np.einsum("bnij,bnj->bni", self._subtree_sum(N), L)             # N^c_j L_j
+    def _composite_mass(self, L, Nc):
+        """``M_ij = L_i · N^c_j L_j`` for ``i ⪯ j``, mirrored (composite inertias ``N^c``)."""
+        F = np.einsum("bnij,bnj->bni", Nc, L)                                # N^c_j L_j
         X = np.einsum("bik,bjk->bij", L, F)                                  # L_i · N^c_j L_j
         return np.where(self.anc, X, 0) + np.where(self.strict.T, np.swapaxes(X, 1, 2), 0)
+
+    def _mass(self, q):
+        _, L, N, _ = self._kinematics(q)
+        return self._composite_mass(L, self._subtree_sum(N))
 
     def _coriolis(self, q, v):
         """Christoffel-consistent ``C = Σ_k J_kᵀ (N_k J̇_k + B_k J_k)``, by composites.
@@ -162,10 +166,7 @@ class GADynamics(Dynamics):
         """``∂H/∂q_i = P^c_i · [L_i, s_i] - N^c_i(G) · L_i`` (Eq. 88), ``∂H/∂p = M⁻¹ p`` (Eq. 41)."""
         _, L, N, _ = self._kinematics(q)
         Nc = self._subtree_sum(N)
-        F = np.einsum("bnij,bnj->bni", Nc, L)
-        X = np.einsum("bik,bjk->bij", L, F)
-        M = np.where(self.anc, X, 0) + np.where(self.strict.T, np.swapaxes(X, 1, 2), 0)
-        v = self._solve(q, M, p)
+        v = self._solve(q, self._composite_mass(L, Nc), p)
         s = self._velocities(L, v)
         Pc = self._subtree_sum(np.einsum("bnij,bnj->bni", N, s))
         return ga.pair(Pc, ga.bracket(L, s)) - ga.pair(Nc @ self.G, L), v
