@@ -157,7 +157,7 @@ class SlidingMode(MomentumPD):
 
 
 class ComputedTorque(Controller):
-    """Computed torque ``u0 = M a_d + C q̇ + g`` (Eqs. 124, 126, 129).
+    """Computed torque ``u0 = M a_d + C q̇ + g`` (Eqs. 124, 126, 129), one inverse-dynamics call.
 
     ``a_d = q̈_d + K_p e1 + K_d e2`` with ``e1 = q_d - q``, ``e2 = q̇_d - q̇``, so the
     nominal error obeys ``ë1 = -K_p e1 - K_d e2`` (the article prints ``-K_p e1 - K_d e2``
@@ -177,10 +177,10 @@ class ComputedTorque(Controller):
         self.kp, self.kd = _diag(kp, self.n), _diag(kd, self.n)
 
     def _u0(self, t, q, v):
+        """``u0``, ``e1``, ``e2`` and the feedback ``K_p e1 + K_d e2``."""
         e1, e2, _, _, ad = self._errors(t, q, v)
-        a_d = ad + e1 @ self.kp.T + e2 @ self.kd.T                           # Eq. 126 (corrected)
-        M = self.model.mass_matrix(q)
-        return np.einsum("...ij,...j->...i", M, a_d) + self.model.bias(q, v), e1, e2
+        fb = e1 @ self.kp.T + e2 @ self.kd.T
+        return self.model.inverse_dynamics(q, v, ad + fb), e1, e2, fb        # Eq. 126 (corrected)
 
     def __call__(self, t, q, v):
         return self._u0(t, q, v)[0]                                          # Eq. 124
@@ -216,12 +216,12 @@ class IntegralSlidingMode(ComputedTorque):
         self.w = np.zeros_like(self.z)
 
     def __call__(self, t, q, v):
-        u0, e1, e2 = self._u0(t, q, v)
+        u0, e1, e2, fb = self._u0(t, q, v)
         s = e1 @ self.lam.T + e2 + self.z                                    # Eq. 130
         sg = np.sign(s)
         u1 = (np.sqrt(np.abs(s)) * sg) @ self.a1.T + self.w                  # Eq. 134
-        self.signals = {"s": s, "z": self.z.copy(), "u1": u1}
-        self.z = self.z + self.dt * (-(e2 @ self.lam.T) + e1 @ self.kp.T + e2 @ self.kd.T)
+        self.signals = {"s": s, "z": self.z, "u1": u1}
+        self.z = self.z + self.dt * (fb - e2 @ self.lam.T)                   # Eq. 132 (corrected)
         self.w = self.w + self.dt * (sg @ self.a2.T)
         return u0 + u1
 

@@ -17,7 +17,7 @@ from .ga_dynamics import GADynamics
 __all__ = ["FastGADynamics"]
 
 #: batches at least this large use the prange-parallel drivers
-PARALLEL_BATCH = 4096
+PARALLEL_BATCH = 64
 
 
 class FastGADynamics(GADynamics):

@@ -8,6 +8,7 @@ batch is a loop over Pinocchio calls.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -56,11 +57,15 @@ class PinocchioDynamics(Dynamics):
         joints = [self.model.joints[j] for j in self.jid]
         self.iv = np.array([jm.idx_v for jm in joints])          # our joint k ↦ Pinocchio's v index
         rubz = np.array([jm.nq == 2 for jm in joints])
-        iq = np.array([jm.idx_q for jm in joints])
-        self._plain, self._plain_q = np.flatnonzero(~rubz), iq[~rubz]
-        self._rubz, self._rubz_q = np.flatnonzero(rubz), iq[rubz]
+        # Pinocchio's q gathered from [q, cos q, sin q] (our order); its v is a permutation of ours
+        src = np.empty(self.model.nq, dtype=np.intp)
+        for k, jm in enumerate(joints):
+            src[jm.idx_q:jm.idx_q + jm.nq] = (self.n + k, 2 * self.n + k) if rubz[k] else (k,)
+        self._qsrc, self._vsrc = src, np.argsort(self.iv)
+        self._rubz = bool(rubz.any())
         self._ix = np.ix_(self.iv, self.iv)
-        self._identity = bool(np.array_equal(self.iv, np.arange(self.n))) and not rubz.any()
+        self._reorder = not np.array_equal(self.iv, np.arange(self.n))
+        self._identity = not (self._reorder or self._rubz)
         self._lower = np.tril_indices(self.n, -1)
 
     def _scaled(self, scale):
@@ -77,23 +82,16 @@ class PinocchioDynamics(Dynamics):
         """Batch of our angles (B, n) → Pinocchio configurations (B, nq): (cos, sin) for RUBZ."""
         if self._identity:
             return q
-        out = np.zeros((len(q), self.model.nq))
-        out[:, self._plain_q] = q[:, self._plain]
-        out[:, self._rubz_q] = np.cos(q[:, self._rubz])
-        out[:, self._rubz_q + 1] = np.sin(q[:, self._rubz])
-        return out
+        z = np.concatenate((q, np.cos(q), np.sin(q)), axis=1) if self._rubz else q
+        return z.take(self._qsrc, axis=1)
 
     def _vs(self, v):
         """Batch of our velocities (B, n) → Pinocchio's order (B, nv)."""
-        if self._identity:
-            return v
-        out = np.empty_like(v)
-        out[:, self.iv] = v
-        return out
+        return v.take(self._vsrc, axis=1) if self._reorder else v
 
     def _back(self, x):
-        """Pinocchio-ordered vector → ours."""
-        return x if self._identity else x[self.iv]
+        """Pinocchio-ordered vectors (..., n) → ours."""
+        return x.take(self.iv, axis=-1) if self._reorder else x
 
     def _map(self, fn, q, *vs):
         """Apply ``fn(pin_q, pin_v...)`` to every state of a batch; stack the results."""
@@ -105,48 +103,49 @@ class PinocchioDynamics(Dynamics):
         M[self._lower] = M.T[self._lower]
         return M
 
-    def _decompose(self, q):
-        """``crba`` and Pinocchio's Cholesky of ``M``; returns whether ``M`` is well conditioned."""
-        pin.crba(self.model, self.data, q)
-        pin.cholesky.decompose(self.model, self.data)
-        D = self.data.D
-        return D.min() > 0 and D.max() / D.min() <= MAX_CONDITION
-
     # ------------------------------------------------------------ terms
     def _rnea(self, q, v, a):
-        return self._map(lambda q, v, a: self._back(pin.rnea(self.model, self.data, q, v, a)), q, v, a)
+        return self._back(self._map(lambda q, v, a: pin.rnea(self.model, self.data, q, v, a), q, v, a))
 
     def _mass(self, q):
-        return self._map(lambda q: self._M(q) if self._identity else self._M(q)[self._ix], q)
+        return self._map(lambda q: self._M(q)[self._ix] if self._reorder else self._M(q), q)
 
     def _coriolis(self, q, v):
         C = lambda q, v: pin.computeCoriolisMatrix(self.model, self.data, q, v)  # noqa: E731
-        return self._map(C if self._identity else lambda q, v: C(q, v)[self._ix], q, v)
+        return self._map(lambda q, v: C(q, v)[self._ix] if self._reorder else C(q, v), q, v)
 
     def _gravity(self, q):
-        return self._map(lambda q: self._back(pin.computeGeneralizedGravity(self.model, self.data, q)), q)
+        return self._back(self._map(lambda q: pin.computeGeneralizedGravity(self.model, self.data, q), q))
 
     def _solved(self, q, fn, *vs):
-        """``fn`` per state after a checked Cholesky of ``M``; refuses singular states."""
-        def one(k, qk, *x):
-            if not self._decompose(qk):
+        """``fn`` per state after ``crba`` and Pinocchio's Cholesky ``M = U D Uᵀ``.
+
+        Refuses a state whose ``D`` is not finite and positive, or spans more than
+        ``MAX_CONDITION``.
+        """
+        out = []
+        for k, x in enumerate(zip(self._qs(q), *(self._vs(v) for v in vs))):
+            pin.crba(self.model, self.data, x[0])
+            pin.cholesky.decompose(self.model, self.data)
+            D = self.data.D.tolist()         # Python floats: cheaper than numpy on a few entries
+            lo = min(D)
+            if not (math.isfinite(sum(D)) and lo > 0 and max(D) <= MAX_CONDITION * lo):
                 self._refuse(q, np.arange(len(q)) == k)
-            return fn(qk, *x)
-        return np.array([one(k, *x) for k, x in enumerate(zip(self._qs(q), *(self._vs(v) for v in vs)))])
+            out.append(fn(*x))
+        return np.array(out)
 
     def _mass_solve(self, q, b):
-        return self._solved(q, lambda q, b: self._back(pin.cholesky.solve(self.model, self.data, b)), b)
+        return self._back(self._solved(q, lambda q, b: pin.cholesky.solve(self.model, self.data, b), b))
 
     def _forward(self, q, v, tau):
-        return self._solved(q, lambda q, v, t: self._back(pin.aba(self.model, self.data, q, v, t)), v, tau)
+        return self._back(self._solved(q, lambda q, v, t: pin.aba(self.model, self.data, q, v, t), v, tau))
 
     def _hamiltonian_gradient(self, q, p):
-        def grad(q, p):
+        def grad(q, p):                      # (g - Cᵀ q̇, q̇), q̇ = M⁻¹ p
             v = pin.cholesky.solve(self.model, self.data, p)
             C = pin.computeCoriolisMatrix(self.model, self.data, q, v)
-            g = pin.computeGeneralizedGravity(self.model, self.data, q)
-            return np.stack([self._back(g - C.T @ v), self._back(v)])
-        out = self._solved(q, grad, p)
+            return np.concatenate((pin.computeGeneralizedGravity(self.model, self.data, q) - v @ C, v))
+        out = self._back(self._solved(q, grad, p).reshape(len(q), 2, self.n))
         return out[:, 0], out[:, 1]
 
     def _kin(self, q, v):
@@ -172,17 +171,21 @@ class PinocchioDynamics(Dynamics):
         return self._map(f, q)
 
     def _body_energies(self, q, v):
-        g = self.model.gravity.linear
+        """``T_j = ½ v_j · Y_j v_j`` (body frame) and ``V_j = -m_j g · c_j`` (world), per body.
 
-        def f(q, v):
-            oMi, vi = self._kin(q, v)
-            out = []
-            for j, M, x in zip(self.jid, oMi, vi):
-                Y = self.model.inertias[j]
-                out.append((0.5 * x.dot(Y * x), -Y.mass * g.dot(M.act(Y.lever))))
-            return out
-        E = self._map(f, q, v)
-        return E[..., 0], E[..., 1]
+        Each state's kinematics are read out of Pinocchio whole; the energies follow for the
+        batch at once.
+        """
+        def f(q, v):                          # copies: Pinocchio's .vector is a view into data
+            pin.forwardKinematics(self.model, self.data, q, v)
+            return (np.array([x.vector for x in self.data.v.tolist()]),
+                    [x.homogeneous for x in self.data.oMi.tolist()])
+        vi, oMi = zip(*(f(*x) for x in zip(self._qs(q), self._vs(v))))
+        vi, oMi = np.array(vi)[:, self.jid], np.array(oMi)[:, self.jid]   # (B, n, 6) linear-first, (B, n, 4, 4)
+        Y = [self.model.inertias[j] for j in self.jid]
+        T = 0.5 * np.einsum("bni,nij,bnj->bn", vi, np.array([y.matrix() for y in Y]), vi)
+        c = np.einsum("bnij,nj->bni", oMi[..., :3, :3], np.array([y.lever for y in Y])) + oMi[..., :3, 3]
+        return T, -np.array([y.mass for y in Y]) * (c @ self.model.gravity.linear)
 
     def total_energies(self, q, v):
         """Pinocchio's own ``computeKineticEnergy`` and ``computePotentialEnergy``.

@@ -17,11 +17,11 @@ class Constant:
 
     def __init__(self, q):
         self.q = np.asarray(q, dtype=float)
+        self._zero = np.zeros_like(self.q)
 
     def __call__(self, t):
         """Return ``(q_d, q̇_d, q̈_d)`` at time ``t`` (s)."""
-        z = np.zeros_like(self.q)
-        return self.q, z, z
+        return self.q, self._zero, self._zero
 
     def final(self):
         """The target the error is measured against at the end of a run."""

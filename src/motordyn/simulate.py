@@ -9,6 +9,7 @@ period and held (zero-order hold); the plant and the controller's model are sepa
 
 from __future__ import annotations
 
+import math
 import sys
 import warnings
 from dataclasses import dataclass, field
@@ -104,6 +105,11 @@ class Trajectory:
             raise ValueError(f"path: expected a .npz or .csv file name, got {str(path)!r}")
 
 
+def _all_finite(*xs):
+    """Whether every entry of the arrays is finite (one sum on the common path)."""
+    return math.isfinite(sum(float(x.sum()) for x in xs)) or all(np.isfinite(x).all() for x in xs)
+
+
 def _progress(steps, progress):
     if progress is None:
         progress = sys.stderr.isatty() and steps >= 2000
@@ -174,22 +180,34 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     noise = np.broadcast_to(np.asarray(noise_std, dtype=float), (2,))
     dist = (lambda t, q, v: 0.0) if disturbance is None else disturbance
 
+    noisy = bool(noise.any())
+
     def measure(q, v):
-        if not noise.any():
+        if not noisy:
             return q, v
         return q + noise[0] * rng.standard_normal(q.shape), v + noise[1] * rng.standard_normal(v.shape)
 
+    memo = []
+
+    def gradient(q, p):
+        """The plant's ``(∂H/∂q, ∂H/∂p)`` at ``(q, p)``, keeping the last evaluation.
+
+        A new state's velocity ``∂H/∂p`` and the next step's first stage are then one call.
+        """
+        if not (memo and memo[0] is q and memo[1] is p):
+            memo[:] = q, p, plant._hamiltonian_gradient(q, p)
+        return memo[2]
+
     def hamilton(t, q, p, u):                # (q̇, ṗ) by Hamilton's equations
-        dHdq, qd = plant._hamiltonian_gradient(q, p)
+        dHdq, qd = gradient(q, p)
         return qd, u + dist(t, q, qd) - dHdq
 
-    def p_velocity(q, p):
-        return plant._mass_solve(q, p)
+    p_velocity = plant._mass_solve
 
     if coords == "canonical":
         f = hamilton                         # x = p
         x = plant._momenta(q, v)
-        velocity = p_velocity
+        velocity = lambda q, p: gradient(q, p)[1]  # noqa: E731
     else:
         def f(t, q, x, u):                   # x = q̇
             return x, plant._forward(q, x, u + dist(t, q, x))
@@ -206,21 +224,21 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         (a backend may refuse a NaN mass matrix) or disturbing the other runs.
         """
         def g(t, q, x, u):
-            ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
-            if ok.all():
+            if _all_finite(q, x):
                 return fn(t, q, x, u)
-            keep = ok[:, None]
+            keep = np.all(np.isfinite(q) & np.isfinite(x), axis=1)[:, None]
             dq, dx = fn(t, np.where(keep, q, q_start), np.where(keep, x, 0.0), u)
             return np.where(keep, dq, np.nan), np.where(keep, dx, np.nan)
         return g
 
+    rates = f                                # at an accepted state: finite (diverged rows are frozen)
     f, hamilton = guarded(f), guarded(hamilton)
 
     def finite_rows(fn, q, x):
         """``fn(q, x)`` on the batch rows where both are finite, NaN on the others."""
-        ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
-        if ok.all():
+        if _all_finite(q, x):
             return fn(q, x)
+        ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
         out = np.full(x.shape, np.nan)
         if ok.any():
             out[ok] = fn(q[ok], x[ok])
@@ -244,14 +262,14 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
 
     def step(t, q, x, u):
         if integrator == "euler":
-            dq, dx = f(t, q, x, u)
+            dq, dx = rates(t, q, x, u)
             return q + dt * dq, x + dt * dx
         if integrator == "symplectic":
             if coords == "canonical":
                 return symplectic_euler(t, q, x, u)
             qn, pn = symplectic_euler(t, q, plant._momenta(q, x), u)
             return qn, finite_rows(p_velocity, qn, pn)
-        k1 = f(t, q, x, u)
+        k1 = rates(t, q, x, u)
         k2 = f(t + dt / 2, q + dt / 2 * k1[0], x + dt / 2 * k1[1], u)
         k3 = f(t + dt / 2, q + dt / 2 * k2[0], x + dt / 2 * k2[1], u)
         k4 = f(t + dt, q + dt * k3[0], x + dt * k3[1], u)
@@ -259,59 +277,72 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
                 x + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
 
     sat = None if saturation is None else np.broadcast_to(np.asarray(saturation, dtype=float), (n,))
-    Q, V, U, R = (np.full((steps + 1, B, n), np.nan) for _ in range(4))
+    Q, V, X, U, R = (np.full((steps + 1, B, n), np.nan) for _ in range(5))   # X: the integrated x
     S = {}
     alive = np.ones(B, dtype=bool)
+    every_row = live = slice(None)           # the rows recorded: every row until one diverges
     diverged_at = np.full(B, np.nan)
     controller.reset(0.0, *measure(q, v), every * dt)
-    last = steps
+    end = steps
     for i in _progress(steps + 1, progress):
         t = i * dt
         if i % every == 0:
             u = np.asarray(controller(t, *measure(q, v)), dtype=float)
             u = u if sat is None else np.clip(u, -sat, sat)
             sig = {k: np.asarray(s, dtype=float).reshape(B, -1) for k, s in controller.signals.items()}
-        Q[i, alive], V[i, alive], U[i, alive] = q[alive], v[alive], u[alive]
-        R[i] = np.broadcast_to(controller.reference(t)[0], (B, n))
+        Q[i, live], V[i, live], X[i, live], U[i, live] = q[live], v[live], x[live], u[live]
+        R[i] = controller.reference(t)[0]
         for k, s in sig.items():
             if k not in S:
                 S[k] = np.full((steps + 1, B, s.shape[1]), np.nan)
-            S[k][i, alive] = s[alive]
+            S[k][i, live] = s[live]
         if i == steps:
             break
         with np.errstate(all="ignore"):
             qn, xn = step(t, q, x, u)
-            vn = finite_rows(velocity, qn, xn)
-        bad = alive & ~(np.all(np.isfinite(qn) & np.isfinite(vn), axis=1)
-                        & (np.abs(vn).max(axis=1) <= max_velocity))
-        if bad.any():
+            vn = finite_rows(velocity, qn, xn)   # NaN on the rows where qn or xn is not finite
+        if not np.abs(vn).max() <= max_velocity:                         # NaN compares False
+            bad = alive & ~(np.abs(vn).max(axis=1) <= max_velocity)
             diverged_at[bad] = t + dt
             alive &= ~bad
+            live = alive.copy()
             if not alive.any():
-                last = i
+                end = i
                 break
-        if not alive.all():                  # stopped runs stay frozen at their last finite state
+        if live is not every_row:            # stopped runs stay frozen at their last finite state
             keep = alive[:, None]
             qn, xn, vn = np.where(keep, qn, q), np.where(keep, xn, x), np.where(keep, vn, v)
         q, x, v = qn, xn, vn
-    sl = slice(0, last + 1)
-    traj = _finish(plant, dt * np.arange(last + 1), Q[sl], V[sl], U[sl], R[sl],
-                   {k: s[sl] for k, s in S.items()}, diverged_at, max_velocity)
+    sl = slice(0, end + 1)
+    traj = _finish(plant, dt * np.arange(end + 1), Q[sl], V[sl], X[sl] if coords == "canonical" else None,
+                   U[sl], R[sl], {k: s[sl] for k, s in S.items()}, diverged_at, max_velocity)
     if traj.message:
         warnings.warn(traj.message, SimulationDiverged, stacklevel=2)
     return traj
 
 
-def _finish(plant, t, Q, V, U, R, S, diverged_at, max_velocity):
-    """Energies and momenta of the whole run in one batch call; divergence message."""
+def _recorded(fn, Q, V):
+    """``fn(q, v) -> (k, n)`` on every recorded state of a run, NaN on the states never reached.
+
+    A run that diverged stops being recorded, so its later rows are NaN; without such rows the
+    whole run goes through ``fn`` as one reshaped view.
+    """
     T, B, n = Q.shape
-    ok = np.all(np.isfinite(Q) & np.isfinite(V), axis=-1)
-    P, H, HL = np.full_like(Q, np.nan), np.full((T, B), np.nan), np.full_like(Q, np.nan)
-    qs, vs = Q[ok], V[ok]
-    if len(qs):
-        P[ok] = plant._momenta(qs, vs)
-        HL[ok] = sum(plant._body_energies(qs, vs))
-        H[ok] = HL[ok].sum(-1)
+    ok = ~np.isnan(Q[..., 0])
+    if ok.all():
+        return fn(Q.reshape(-1, n), V.reshape(-1, n)).reshape(T, B, n)
+    out = np.full_like(Q, np.nan)
+    if ok.any():
+        out[ok] = fn(Q[ok], V[ok])
+    return out
+
+
+def _finish(plant, t, Q, V, P, U, R, S, diverged_at, max_velocity):
+    """Energies (and momenta, unless integrated: ``P``) of the whole run in one batch call."""
+    B = Q.shape[1]
+    P = _recorded(plant._momenta, Q, V) if P is None else P
+    HL = _recorded(lambda q, v: sum(plant._body_energies(q, v)), Q, V)
+    H = HL.sum(-1)
     diverged = np.isfinite(diverged_at)
     msg = ""
     if diverged.any():
