@@ -171,21 +171,18 @@ class PinocchioDynamics(Dynamics):
         return self._map(f, q)
 
     def _body_energies(self, q, v):
-        """``T_j = ½ v_j · Y_j v_j`` (body frame) and ``V_j = -m_j g · c_j`` (world), per body.
+        """Per-body ``(T_j, V_j)`` from Pinocchio's energy regressors.
 
-        Each state's kinematics are read out of Pinocchio whole; the energies follow for the
-        batch at once.
+        ``T = Y_T(q, v) π`` and ``V = Y_V(q) π``, where ``π`` stacks each body's ten dynamic
+        parameters; each body's ten columns give its share.
         """
-        def f(q, v):                          # copies: Pinocchio's .vector is a view into data
-            pin.forwardKinematics(self.model, self.data, q, v)
-            return (np.array([x.vector for x in self.data.v.tolist()]),
-                    [x.homogeneous for x in self.data.oMi.tolist()])
-        vi, oMi = zip(*(f(*x) for x in zip(self._qs(q), self._vs(v))))
-        vi, oMi = np.array(vi)[:, self.jid], np.array(oMi)[:, self.jid]   # (B, n, 6) linear-first, (B, n, 4, 4)
-        Y = [self.model.inertias[j] for j in self.jid]
-        T = 0.5 * np.einsum("bni,nij,bnj->bn", vi, np.array([y.matrix() for y in Y]), vi)
-        c = np.einsum("bnij,nj->bni", oMi[..., :3, :3], np.array([y.lever for y in Y])) + oMi[..., :3, 3]
-        return T, -np.array([y.mass for y in Y]) * (c @ self.model.gravity.linear)
+        def regressors(q, v):
+            return np.concatenate((pin.computeKineticEnergyRegressor(self.model, self.data, q, v),
+                                   pin.computePotentialEnergyRegressor(self.model, self.data, q)))
+        pi = np.array([self.model.inertias[j].toDynamicParameters() for j in self.jid])   # (n, 10)
+        Y = self._map(regressors, q, v).reshape(len(q), 2, -1, 10)[:, :, np.array(self.jid) - 1]
+        E = (Y * pi).sum(-1)
+        return E[:, 0], E[:, 1]
 
     def total_energies(self, q, v):
         """Pinocchio's own ``computeKineticEnergy`` and ``computePotentialEnergy``.
