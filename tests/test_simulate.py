@@ -105,6 +105,25 @@ def test_canonical_and_joint_coordinates_agree_with_rk4(arm):
     np.testing.assert_allclose(a.p, b.p, rtol=0, atol=1e-8)
 
 
+@pytest.mark.parametrize("coords", ["canonical", "joint"])
+@pytest.mark.parametrize("integrator", ["euler", "symplectic", "rk4"])
+def test_recorded_state_is_consistent(arm, coords, integrator):
+    """p = M(q) q̇, H = T + V and H = Σ H_j at every recorded step, against the plant's own calls.
+
+    In canonical coordinates p is the integrated state and q̇ = M⁻¹ p comes from the step's
+    Hamiltonian gradient (reused by the next step); in joint coordinates p is computed.
+    """
+    tr = simulate(arm, C.PDGravity(arm, R.Constant(QD), kp=50.0, kd=10.0), Q0, V0, t_final=0.3,
+                  integrator=integrator, coords=coords, progress=False)
+    q, v = tr.q[:, 0], tr.v[:, 0]
+    p = arm.momenta(q, v)
+    np.testing.assert_allclose(tr.p[:, 0], p, rtol=0, atol=1e-12 * np.abs(p).max())
+    T, V = arm.kinetic_energy(q, v), arm.potential_energy(q)
+    np.testing.assert_allclose(tr.H[:, 0], T + V, rtol=1e-12)
+    np.testing.assert_allclose(tr.H_local[:, 0].sum(-1), tr.H[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(tr.H[:, 0], arm.total_energies(q, v).sum(-1), rtol=1e-12)
+
+
 # ------------------------------------------------------------------------ sampling & batches
 def test_zero_order_hold_samples_once_per_control_period(arm):
     ctrl = Counting(arm, R.Constant(QD), kp=50.0, kd=10.0)

@@ -168,7 +168,7 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None):
         ("T", "computeKineticEnergy", ga.kinetic_energy(q, v), T),
         ("V", "computePotentialEnergy", ga.potential_energy(q), V),
         ("H", "½ pᵀv + V", ga.hamiltonian(q, p), H),
-        ("H_j (local)", "per-body T_j + V_j", ga.local_hamiltonians(q, v), pin.local_hamiltonians(q, v)),
+        ("H_j (local)", "energy regressors, per body", ga.local_hamiltonians(q, v), pin.local_hamiltonians(q, v)),
         ("ΣH_j - H", "0", ga.local_hamiltonians(q, v).sum(-1) - ga.hamiltonian(q, p), np.zeros(states)),
         ("dH/dp", "v", dHdp, v),
         ("dH/dq", "g - Cᵀ v", dHdq, g - np.einsum("bji,bj->bi", C, v)),

@@ -16,7 +16,8 @@ from .ga_dynamics import GADynamics
 
 __all__ = ["FastGADynamics"]
 
-#: batches at least this large use the prange-parallel drivers
+#: batches at least this large use the prange-parallel drivers (on 2 cores, from 64 states
+#: they take about half the serial time; smaller batches gain little: benchmarks/README.md)
 PARALLEL_BATCH = 64
 
 
