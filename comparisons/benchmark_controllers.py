@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
-import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -46,9 +45,7 @@ if __name__ == "__main__":          # worker processes are spawned: keep the run
         if executor != "serial":
             executor.shutdown()
     wall = time.perf_counter() - start
-    note = (f"Wall time {wall:.0f} s on {workers or 1} worker(s) "
-            f"({os.cpu_count()} cores, {platform.processor() or platform.machine()}); "
-            f"sum of the cells' own times {sum(r['wall_s'] for r in rows):.0f} s.")
+    note = sweep.timing_note(wall, rows, workers or 1)
     paths = sweep.write_outputs(rows, args.out, note=note)
     print(sweep.format_table(rows))
     print("\n## Verdict\n")

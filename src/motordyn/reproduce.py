@@ -9,6 +9,7 @@ minute in all; smoke-tested in CI).
 from __future__ import annotations
 
 import json
+import os
 import runpy
 import sys
 import time
@@ -39,7 +40,9 @@ def _steps(out, quick, executor):
     def benchmark():
         t0 = time.perf_counter()
         rows = sweep.run(quick=quick, executor=executor, progress=False)
-        note = f"Wall time {time.perf_counter() - t0:.0f} s{' (quick mode)' if quick else ''}."
+        workers = os.cpu_count() if executor is None else 1 if executor == "serial" else None
+        note = (sweep.timing_note(time.perf_counter() - t0, rows, workers)
+                + (" Quick mode." if quick else ""))
         sweep.write_outputs(rows, out, note=note)
     yield "controller benchmark", benchmark
 

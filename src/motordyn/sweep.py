@@ -29,6 +29,7 @@ import concurrent.futures as cf
 import csv
 import math
 import os
+import platform
 import sys
 import time
 import warnings
@@ -437,6 +438,28 @@ def plot(rows, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def timing_note(wall, rows, workers):
+    """The run-time line of a report: wall time, workers, machine and the cells' own times.
+
+    Parameters
+    ----------
+    wall : float
+        Wall-clock time of the sweep (s).
+    rows : list of dict
+        From :func:`run` (each has ``wall_s``).
+    workers : int or None
+        Worker processes; ``None`` for an executor of unknown size.
+
+    Returns
+    -------
+    str
+    """
+    on = "an external executor" if workers is None else f"{workers} worker(s)"
+    return (f"Wall time {wall:.0f} s on {on} ({os.cpu_count()} cores, "
+            f"{platform.processor() or platform.machine()}); "
+            f"sum of the cells' own times {sum(r['wall_s'] for r in rows):.0f} s.")
 
 
 def write_outputs(rows, out_dir, stem="benchmark_controllers", note=""):
