@@ -305,6 +305,8 @@ def summary(t, e, u):
 def to_json_safe(d):
     """Copy of ``d`` with every non-finite float (inf, nan) replaced by ``None``, recursively.
 
+    Numpy scalars become Python numbers and dict keys strings.
+
     Parameters
     ----------
     d : dict, list, tuple or scalar
@@ -316,9 +318,11 @@ def to_json_safe(d):
         Safe for ``json.dumps(..., allow_nan=False)``.
     """
     if isinstance(d, dict):
-        return {k: to_json_safe(v) for k, v in d.items()}
+        return {str(k): to_json_safe(v) for k, v in d.items()}
     if isinstance(d, (list, tuple)):
         return [to_json_safe(v) for v in d]
-    if isinstance(d, (float, np.floating)) and not math.isfinite(d):
-        return None
+    if isinstance(d, (float, np.floating)):
+        return float(d) if math.isfinite(d) else None
+    if isinstance(d, np.integer):
+        return int(d)
     return d

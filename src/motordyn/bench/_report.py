@@ -1,0 +1,342 @@
+"""Analysis and output of a benchmark result: slopes, goals, report, CSV, JSON, plot."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..metrics import to_json_safe
+from ._config import COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
+
+
+# ---------------------------------------------------------------------------- analysis
+def _fit_batch(rows):
+    """The batch size the slopes are fitted on: the largest measured ≥ 100, else the largest."""
+    Bs = sorted({r["B"] for r in rows})
+    big = [b for b in Bs if b >= 100]
+    return (big or Bs or [None])[-1]
+
+
+def slopes(rows, fit_range=FIT_RANGE, B=None):
+    """Log-log slopes of cost per state vs ``n`` over the random chains.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run`.
+    fit_range : (int, int)
+        Chains with ``fit_range[0] <= n <= fit_range[1]`` enter the fit.
+    B : int, optional
+        Batch size to fit on (default: the chains' largest measured batch ≥ 100).
+
+    Returns
+    -------
+    dict
+        ``{"B": int, "n": [...], "ops": {op: {"ga": slope, "pin": slope}}}``; a slope is
+        ``None`` with fewer than two chain sizes.
+    """
+    B = _fit_batch([r for r in rows if r["robot"].startswith("chain")]) if B is None else B
+    out = {"B": B, "n": [], "ops": {}}
+    for op in dict.fromkeys(r["op"] for r in rows):
+        sel = sorted((r for r in rows if r["op"] == op and r["B"] == B and r["robot"].startswith("chain")
+                      and fit_range[0] <= r["n"] <= fit_range[1]), key=lambda r: r["n"])
+        out["n"] = [r["n"] for r in sel] or out["n"]
+        res = {}
+        for side, key in (("ga", "ga_us_per_state"), ("pin", "pin_us_per_call")):
+            if len(sel) < 2:
+                res[side] = None
+                continue
+            x = np.log([r["n"] for r in sel])
+            y = np.log([r[key] for r in sel])
+            res[side] = float(np.polyfit(x, y, 1)[0])
+        out["ops"][op] = res
+    return out
+
+
+def _ratio_at(rows, robot, op, B):
+    for r in rows:
+        if r["robot"] == robot and r["op"] == op and r["B"] == B:
+            return r["ratio"]
+    return None
+
+
+def evaluate_goals(result):
+    """Check the issue's goals against a result of :func:`run`.
+
+    Parameters
+    ----------
+    result : dict
+
+    Returns
+    -------
+    list of dict
+        One per entry of :data:`GOALS`: ``key``, ``description``, ``value``, ``goal``,
+        ``stretch``, ``status`` (``"PASS (stretch)"``, ``"PASS"``, ``"FAIL"`` or ``"n/a"``
+        when not measured; the large-batch goals need ``B = 10000``, the quick run's
+        largest batch is only noted) and ``note``.
+    """
+    rows = result["rows"]
+    ur5_B = sorted({r["B"] for r in rows if r["robot"] == "ur5"})
+    out = []
+    for key, desc, goal, stretch in GOALS:
+        kind, *rest = key.split(":")
+        value, note = None, ""
+        if kind == "ratio" and ur5_B:
+            robot, op, which = rest
+            B = ur5_B[-1] if which == "large" else int(which)
+            value = _ratio_at(rows, robot, op, B)
+            note = f"B={B}"
+            if which == "large" and B < FULL_BATCHES[-1]:     # not the batch the goal is stated at
+                note = (f"goal is stated at B={FULL_BATCHES[-1]}; measured at B={B} only"
+                        + (f": {value:.3f}" if value is not None else ""))
+                value = None
+        elif kind == "slope":
+            s = result.get("slopes", {})
+            value = s.get("ops", {}).get(rest[0], {}).get("ga")
+            if value is not None:
+                pin_s = s["ops"][rest[0]]["pin"]
+                note = f"B={s['B']}, n={s['n']}; Pinocchio {pin_s:.2f}"
+        elif kind == "memory":
+            m = (result.get("memory") or {}).get(rest[0])
+            if m:
+                value = m["increase_bytes"] / GIB
+                note = (f"B={m['B']}, n={m['n']}; output {m['output_bytes'] / GIB:.3f} GiB"
+                        + ("" if m.get("peak_reset") else "; upper bound (peak not reset)"))
+        if value is None:
+            status = "n/a"
+        elif stretch is not None and value <= stretch:
+            status = "PASS (stretch)"
+        else:
+            status = "PASS" if value <= goal else "FAIL"
+        out.append(dict(key=key, description=desc, value=value, goal=goal, stretch=stretch,
+                        status=status, note=note))
+    return out
+
+
+# ---------------------------------------------------------------------------- output
+def _f(x, fmt="{:.3g}"):
+    return "–" if x is None else fmt.format(x)
+
+
+def format_table(rows):
+    """Markdown table of the rows (µs per state / per call; ratio = GA / Pinocchio).
+
+    Parameters
+    ----------
+    rows : list of dict
+        ``run(...)["rows"]``.
+
+    Returns
+    -------
+    str
+    """
+    head = ("robot", "n", "op", "B", "GA µs/state", "Pin µs/call", "ratio GA/Pin",
+            "GA 1-thread µs/state", "ratio 1-thread", "Pin iface µs/state", "GA numpy µs/state",
+            "rel err", "load")
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    for r in rows:
+        lines.append("| " + " | ".join([
+            r["robot"], str(r["n"]), r["op"], str(r["B"]), _f(r["ga_us_per_state"]),
+            _f(r["pin_us_per_call"]), _f(r["ratio"], "{:.2f}"), _f(r.get("ga1_us_per_state")),
+            _f(r.get("ratio1"), "{:.2f}"), _f(r["pin_iface_us_per_state"]),
+            _f(r["ga_numpy_us_per_state"]), _f(r["rel_err"], "{:.0e}"),
+            _f(r.get("load1"), "{:.2f}")]) + " |")
+    return "\n".join(lines)
+
+
+def _ratio_pivot(rows):
+    """Compact table: one line per robot and op, one ratio column per batch size.
+
+    Batches that ran the parallel drivers get a second column, the GA on one thread.
+    """
+    Bs = sorted({r["B"] for r in rows})
+    cols = []
+    for b in Bs:
+        cols.append((f"B={b}", b, "ratio"))
+        if any(r["B"] == b and r.get("ratio1") is not None for r in rows):
+            cols.append((f"B={b}, 1 thread", b, "ratio1"))
+    keys = list(dict.fromkeys((r["robot"], r["n"], r["op"]) for r in rows))
+    by = {(r["robot"], r["op"], r["B"]): r for r in rows}
+    lines = ["| robot | n | op | " + " | ".join(c[0] for c in cols) + " |",
+             "|---|---|---|" + "|".join("---" for _ in cols) + "|"]
+    for robot, n, op in keys:
+        vals = [by.get((robot, op, b), {}).get(key) for _, b, key in cols]
+        lines.append(f"| {robot} | {n} | {op} | " + " | ".join(_f(v, "{:.2f}") for v in vals) + " |")
+    return "\n".join(lines)
+
+
+def _parallel_note(result):
+    """Whether the GA ``prange`` drivers really ran on several threads in this run."""
+    w = result.get("warmup") or {}
+    if not w.get("numba"):
+        return "GA backend: numpy reference recursion (numba not installed)."
+    layer, pb = w.get("threading_layer"), w.get("parallel_batch")
+    if layer:
+        return (f"GA backend: numba kernels; batches B ≥ {pb} (`motordyn.fast.PARALLEL_BATCH`) ran "
+                f"on numba's `{layer}` threading layer with {w.get('threads')} threads, smaller ones serial.")
+    return (f"GA backend: numba kernels; **the B ≥ {pb} (`parallel=True`) drivers ran single-threaded** "
+            "(numba's threading layer was never started in this run).")
+
+
+def _load_note(result):
+    """The highest load average seen during the run, against the number of CPUs."""
+    loads = [r["load1"] for r in result["rows"] if r.get("load1") is not None]
+    if not loads:
+        return ""
+    cpus = result.get("machine", {}).get("cpu_count")
+    note = f"1-minute load average during the run: {min(loads):.2f} to {max(loads):.2f} ({cpus} CPUs)."
+    if cpus and max(loads) > cpus:
+        note += (" **The machine was oversubscribed at times**: other processes competed for the "
+                 "cores, which slows the multi-threaded GA drivers most (see `load1` in the CSV).")
+    return note
+
+
+def format_report(result):
+    """The whole result as markdown: ratios, full table, slopes, memory, warm-up, goals, machine.
+
+    Parameters
+    ----------
+    result : dict
+        From :func:`run`.
+
+    Returns
+    -------
+    str
+    """
+    rows = result["rows"]
+    out = ["# motordyn benchmark: GA backend vs Pinocchio", "",
+           "Ratios GA/Pinocchio (< 1: GA faster): GA per state through the `Dynamics` interface "
+           "vs Pinocchio's raw call in a Python loop, same run, min over repeats.  \"1 thread\": "
+           "the GA with numba limited to one thread (Pinocchio's loop is single-threaded).", "",
+           _parallel_note(result) + " " + _load_note(result), "", _ratio_pivot(rows), "", "## All timings", "", format_table(rows), ""]
+    s = result.get("slopes")
+    if s and s["ops"] and s["n"]:
+        out += [f"## Scaling: log-log slope of cost per state vs n (chains n = {s['n']}, B = {s['B']})",
+                "", "| op | GA slope | Pinocchio slope |", "|---|---|---|"]
+        out += [f"| {op} | {_f(v['ga'], '{:.2f}')} | {_f(v['pin'], '{:.2f}')} |" for op, v in s["ops"].items()]
+        out.append("")
+    m = result.get("memory")
+    if m:
+        out += ["## Memory: peak RSS increase of one batched GA call (fresh interpreter)", "",
+                "| op | B | n | increase GiB | output GiB | peak reset |", "|---|---|---|---|---|---|"]
+        out += [f"| {op} | {d['B']} | {d['n']} | {d['increase_bytes'] / GIB:.3f} | "
+                f"{d['output_bytes'] / GIB:.3f} | {d['peak_reset']} |" for op, d in m.items()]
+        out.append("")
+    out += ["## Warm-up (numba), seconds", ""]
+    for title, w in (("first calls in this process (cache load if the numba cache is warm)",
+                      result.get("warmup")), ("cold compile, fresh interpreter, empty cache",
+                                              result.get("compile"))):
+        if not w:
+            continue
+        out.append(f"{title}: total {w['total_s']:.2f} s"
+                   + (f" (import {w['import_s']:.2f} s)" if "import_s" in w else "")
+                   + f"; parallel threading layer started: {w.get('threading_layer')}")
+        if w.get("ops"):
+            out += ["", f"| driver | serial (B=1) s | parallel (B={w.get('parallel_batch')}) s | "
+                    "cache hits | cache misses |",
+                    "|---|---|---|---|---|"]
+            out += [f"| {op} | {d['serial_s']:.3f} | {d['parallel_s']:.3f} | {d['cache_hits']} | "
+                    f"{d['cache_misses']} |" for op, d in w["ops"].items()]
+        out.append("")
+    g = result.get("goals") or evaluate_goals(result)
+    out += ["## Goals", "", "| goal | value | target (stretch) | status | note |", "|---|---|---|---|---|"]
+    out += [f"| {x['description']} | {_f(x['value'], '{:.3f}')} | ≤ {x['goal']:g}"
+            + (f" (≤ {x['stretch']:g})" if x["stretch"] is not None else "")
+            + f" | {x['status']} | {x['note']} |" for x in g]
+    mi = result.get("machine", {})
+    out += ["", "## Machine", "", "; ".join(f"{k}: {v}" for k, v in mi.items()), "",
+            f"elapsed {result.get('elapsed_s', 0.0):.1f} s; config {result.get('config')}"]
+    return "\n".join(out)
+
+
+def plot(result, path):
+    """Log-log plot of cost per state vs ``n`` over the chains, GA vs Pinocchio.
+
+    One panel per op; lines for the smallest and the largest measured batch.
+
+    Parameters
+    ----------
+    result : dict
+    path : str or Path
+        PNG file to write.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+    rows = [r for r in result["rows"] if r["robot"].startswith("chain")]
+    ops = list(dict.fromkeys(r["op"] for r in rows))
+    Bs = sorted({r["B"] for r in rows})
+    Bs = [Bs[0], Bs[-1]] if len(Bs) > 1 else Bs
+    cols = min(3, max(1, len(ops)))
+    nrows = max(1, math.ceil(len(ops) / cols))
+    fig = Figure(figsize=(4.2 * cols, 3.4 * nrows), layout="constrained")
+    FigureCanvasAgg(fig)
+    for k, op in enumerate(ops):
+        ax = fig.add_subplot(nrows, cols, k + 1)
+        for B, style in zip(Bs, ("--", "-")):
+            sel = sorted((r for r in rows if r["op"] == op and r["B"] == B), key=lambda r: r["n"])
+            n = [r["n"] for r in sel]
+            ax.loglog(n, [r["ga_us_per_state"] for r in sel], "o" + style, color="C0", label=f"GA B={B}")
+            ax.loglog(n, [r["pin_us_per_call"] for r in sel], "s" + style, color="C1",
+                      label=f"Pinocchio B={B}")
+        ns = sorted({r["n"] for r in rows})
+        ax.set_xticks(ns, [str(n) for n in ns])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_title(op)
+        ax.set_xlabel("joints n")
+        ax.set_ylabel("µs per state")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("cost per state vs n (random revolute chains), GA vs Pinocchio raw calls")
+    fig.savefig(path, dpi=110)
+
+
+def write_outputs(result, out_dir):
+    """Write ``bench[_quick].{md,csv,json,png}`` to ``out_dir``; return the paths.
+
+    Parameters
+    ----------
+    result : dict
+    out_dir : str or Path
+
+    Returns
+    -------
+    list of str
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = "bench_quick" if result.get("config", {}).get("quick") else "bench"
+    md, cs, js, png = (out / f"{stem}.{ext}" for ext in ("md", "csv", "json", "png"))
+    files = [str(p) for p in (md, cs, js, png)]
+    result["files"] = files
+    md.write_text(format_report(result) + "\n")
+    with open(cs, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in result["rows"]:
+            w.writerow({k: ("" if r[k] is None else r[k]) for k in COLUMNS})
+    js.write_text(to_json(result) + "\n")
+    if any(r["robot"].startswith("chain") for r in result["rows"]):
+        plot(result, png)
+    else:
+        files.remove(str(png))
+    return files
+
+
+def to_json(result):
+    """The result as JSON text (non-finite numbers as ``null``).
+
+    Parameters
+    ----------
+    result : dict
+        From :func:`motordyn.bench.run`.
+
+    Returns
+    -------
+    str
+    """
+    return json.dumps(to_json_safe(result), indent=1, ensure_ascii=False, allow_nan=False)
