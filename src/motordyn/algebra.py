@@ -440,4 +440,4 @@ class Motor:
 
 # The operations on 6-vectors alone (no motor) live in motordyn.screws; re-exported here so
 # that ``motordyn.algebra`` is the one namespace of the algebra.
-from .screws import bracket, cobracket, inertia, inertia_inverse, pair  # noqa: E402
+from .screws import bracket, cobracket, inertia, inertia_inverse, pair  # noqa: E402, F401

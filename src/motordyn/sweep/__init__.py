@@ -1,0 +1,179 @@
+"""Seeded robustness sweep (robot x controller x scenario) and a verdict on Sects. 7-8.
+
+A *cell* is (robot, controller, scenario): ``seeds`` initial states ``q0 + U(-a, a)`` per
+joint from ``np.random.default_rng(seed)`` (the same states for every controller and
+scenario of a robot, so comparisons are paired), at rest, in ONE batched
+:func:`~motordyn.simulate.simulate` call: GA plant and model, explicit Euler, ``dt = 1 ms``.
+Cells are independent, picklable tasks for any :class:`concurrent.futures.Executor`.
+
+* ``planar_2dof``: target and start of ``pd_2dof`` (``q_d = (20°, 10°)``, ``q0 = 0``), ``a = 10°``.
+* ``spherical_4dof_regularized``: those of ``ismc_4dof`` (``x_d``, ``q0 = (0, 10°, 0, 10°)``),
+  ``a = 5°``, so that ``θ ≥ 5°``, off the set ``θ = 0`` where the azimuth inertia is ~1e-4 kg·m².
+
+Scenarios: ``nominal``; ``matched`` (:func:`motordyn.disturbances.matched`: 0.3 N·m step at
+1 s + 0.2 N·m at 1 Hz, every joint); ``mass_0.8``, ``mass_1.2`` (plant masses and inertias
+scaled, model nominal); ``noise`` (measurement noise, std 0.005 rad on ``q``, 0.05 rad/s on
+``q̇``); ``saturation`` (``|τ_j| <= max(1.5 |g_j(q_d)|, 0.5 N·m)``: (5.23, 2.21) N·m on the
+2-DOF, (0.5, 6.67, 0.5, 2.89) N·m on the 4-DOF).
+
+Metrics per run are :func:`motordyn.experiments.summary`'s (settling time: 2 % band of
+``‖e(0)‖``; chattering: total variation of ``τ`` per second; effort: ``∫‖τ‖² dt``); a
+diverged run counts as ``inf`` in all of them.  A run *fails* if it diverged, is outside the
+band at the end (settling time ``inf``) or ends with ``‖e‖ >`` :data:`FAIL_ERROR`.  Cells
+report the median and the 90th percentile over the seeds.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import os
+import sys
+import time
+import warnings
+
+import numpy as np
+
+from ._config import (CONTROLLERS, FAIL_ERROR, GAINS, METRICS, NOISE_STD, QUICK_SEEDS, QUICK_T_FINAL,
+                      REJECT_FRACTION, ROBOTS, SAT_FACTOR, SAT_FLOOR, SCENARIOS)
+from ._report import (format_diverged, format_table, format_verdict, plot, read_csv, timing_note, verdict,
+                      write_csv, write_outputs)
+
+
+__all__ = ["ROBOTS", "CONTROLLERS", "SCENARIOS", "GAINS", "METRICS", "FAIL_ERROR", "QUICK_SEEDS",
+           "QUICK_T_FINAL", "REJECT_FRACTION", "cells", "run_cell", "run", "format_table",
+           "write_csv", "read_csv", "verdict", "format_verdict", "format_diverged", "plot",
+           "write_outputs", "timing_note"]
+
+
+def cells(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=5.0, dt=1e-3, seed=0):
+    """The cells of a sweep, as plain keyword dicts for :func:`run_cell`.
+
+    Parameters
+    ----------
+    robots, controllers, scenarios : sequence of str, optional
+        Subsets of :data:`ROBOTS`, :data:`CONTROLLERS`, :data:`SCENARIOS` (default all).
+    seeds, t_final, dt, seed
+        As in :func:`run_cell`.
+
+    Returns
+    -------
+    list of dict
+    """
+    out = []
+    for r in robots or ROBOTS:
+        for c in controllers or CONTROLLERS:
+            for s in scenarios or SCENARIOS:
+                if r not in ROBOTS or c not in CONTROLLERS or s not in SCENARIOS:
+                    raise ValueError(f"unknown robot/controller/scenario {r!r}/{c!r}/{s!r}")
+                out.append(dict(robot=r, controller=c, scenario=s, seeds=int(seeds),
+                                t_final=float(t_final), dt=float(dt), seed=int(seed)))
+    return out
+
+
+def _pct(x, p):
+    """Linearly interpolated percentile, ``inf`` when a bracketing value is."""
+    x = np.sort(np.asarray(x, dtype=float))
+    if not x.size:
+        return math.nan
+    pos = p / 100 * (x.size - 1)
+    lo, hi = x[math.floor(pos)], x[math.ceil(pos)]
+    return math.inf if hi == math.inf else float(lo + (hi - lo) * (pos - math.floor(pos)))
+
+
+def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0):
+    """Simulate one cell: ``seeds`` perturbed initial states in one batched call.
+
+    Parameters
+    ----------
+    robot, controller, scenario : str
+        Keys of :data:`ROBOTS`, :data:`CONTROLLERS`, :data:`SCENARIOS`.
+    seeds : int
+        Initial states (batch size).
+    t_final, dt : float
+        Duration and Euler step (s).
+    seed : int
+        Seed of the initial states and of the measurement noise.
+
+    Returns
+    -------
+    dict
+        The cell's arguments, ``diverged``/``unsettled``/``failed`` counts,
+        ``<metric>_median`` and ``<metric>_p90`` for each of :data:`METRICS`, ``wall_s``.
+    """
+    from .. import controllers as ctl
+    from .. import experiments
+
+    start = time.perf_counter()
+    preset, amp = ROBOTS[robot]
+    exp = experiments.get(preset, backend="ga").with_settings(
+        controller=getattr(ctl, controller),
+        gains={k: np.asarray(v, dtype=float) if isinstance(v, list) else v
+               for k, v in GAINS[robot][controller].items()})
+    q0 = exp.q0 + np.random.default_rng(seed).uniform(-amp, amp, (seeds, exp.n))
+    sat = np.maximum(SAT_FACTOR * np.abs(exp.model.gravity(exp.reference(0.0)[0])), SAT_FLOOR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                          # divergence is counted below
+        traj = exp.run(q0=q0, v0=np.zeros_like(q0), t_final=t_final, dt=dt, seed=seed,
+                       progress=False, disturbance="matched" if scenario == "matched" else "none",
+                       mass_scale=float(scenario[5:]) if scenario.startswith("mass_") else 1.0,
+                       noise=NOISE_STD if scenario == "noise" else 0.0,
+                       saturation=sat if scenario == "saturation" else None)
+    summ = experiments.summary(traj)
+    div = np.asarray(traj.diverged, dtype=bool)
+    vals = {m: np.where(div, np.inf, np.asarray(summ[m], dtype=float).reshape(-1)) for m in METRICS}
+    unsettled = ~div & ~np.isfinite(vals["settling_time"])
+    failed = div | unsettled | ~(vals["final_error"] <= FAIL_ERROR)
+    row = dict(robot=robot, controller=controller, scenario=scenario, seeds=seeds, t_final=t_final,
+               dt=dt, diverged=int(div.sum()), unsettled=int(unsettled.sum()), failed=int(failed.sum()))
+    for m, v in vals.items():
+        row[f"{m}_median"], row[f"{m}_p90"] = _pct(v, 50), _pct(v, 90)
+    row["wall_s"] = round(time.perf_counter() - start, 3)
+    return row
+
+
+def run(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=None, dt=1e-3,
+        seed=0, quick=False, executor=None, progress=None):
+    """Run a sweep, one task per cell.
+
+    Parameters
+    ----------
+    robots, controllers, scenarios, seeds, dt, seed
+        See :func:`cells` and :func:`run_cell`.
+    t_final : float, optional
+        Duration (s); default 5 s, or :data:`QUICK_T_FINAL` in quick mode.
+    quick : bool
+        At most :data:`QUICK_SEEDS` seeds and 1 s (``motordyn reproduce --quick``, CI).
+    executor : concurrent.futures.Executor, "serial" or None
+        Any executor with ``submit`` (e.g. Dask's or Ray's); ``None``: a spawn-context
+        ``ProcessPoolExecutor(os.cpu_count())`` made and shut down here (a fork after numba's
+        OpenMP layer started is unsafe; call from under ``if __name__ == "__main__"``);
+        ``"serial"``: an in-process loop.
+    progress : bool, optional
+        tqdm bar over cells (default: when stderr is a terminal).
+
+    Returns
+    -------
+    list of dict
+        One row per cell (see :func:`run_cell`), in the order of :func:`cells`.
+    """
+    if quick:
+        seeds = min(seeds, QUICK_SEEDS)
+    t_final = (QUICK_T_FINAL if quick else 5.0) if t_final is None else t_final
+    todo = cells(robots, controllers, scenarios, seeds=seeds, t_final=t_final, dt=dt, seed=seed)
+    own = None
+    if executor is None:
+        import multiprocessing
+        executor = own = cf.ProcessPoolExecutor(os.cpu_count(), multiprocessing.get_context("spawn"))
+    try:
+        if executor == "serial":
+            results = (run_cell(**kw) for kw in todo)
+        else:
+            results = (f.result() for f in [executor.submit(run_cell, **kw) for kw in todo])
+        if sys.stderr.isatty() if progress is None else progress:
+            from tqdm import tqdm
+            results = tqdm(results, total=len(todo), desc="sweep", unit="cell")
+        return list(results)
+    finally:
+        if own is not None:
+            own.shutdown(cancel_futures=True)
