@@ -19,8 +19,7 @@ def main(argv=None):
     theta = {b: np.degrees(plotting.absolute_angles_2dof(tr.q[:, 0])) for b, tr in trajs.items()}
     omega = {b: np.degrees(plotting.absolute_angles_2dof(tr.v[:, 0])) for b, tr in trajs.items()}
     surfaces = {b: tr.signals["S"][:, 0] for b, tr in trajs.items()}
-    sticks = {b: plotting.mass_positions(exps[b].plant, tr.q[:, 0], base=True)
-              for b, tr in trajs.items()}
+    sticks = plotting.stick_figures(exps, trajs)
 
     fig, gs = plotting.figure(exps["ga"], 2, 2)
     plotting.overlay(fig.add_subplot(gs[0, 0]), t, theta, ["θ1", "θ2"], "angles x1 = θ", "deg",

@@ -21,8 +21,7 @@ def main(argv=None):
     args, exps, trajs = plotting.run_cli(NAME, argv, __doc__)
     t = {b: tr.t for b, tr in trajs.items()}
     pos, ref = plotting.end_mass_paths(exps, trajs)
-    sticks = {b: plotting.mass_positions(exps[b].plant, tr.q[:, 0], base=True)
-              for b, tr in trajs.items()}
+    sticks = plotting.stick_figures(exps, trajs)
     q_d = np.degrees(trajs["ga"].q_ref[0, 0])
 
     fig, gs = plotting.figure(exps["ga"], 3, 3, panel=(4.4, 2.9))

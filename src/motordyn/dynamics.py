@@ -23,6 +23,20 @@ class SingularMassMatrixError(np.linalg.LinAlgError, ValueError):
     """The mass matrix is singular or too ill-conditioned to solve at a configuration."""
 
 
+def all_finite(*xs):
+    """Whether every entry of the arrays is finite: one sum each on the common path.
+
+    Parameters
+    ----------
+    *xs : ndarray
+
+    Returns
+    -------
+    bool
+    """
+    return math.isfinite(sum(float(x.sum()) for x in xs)) or all(np.isfinite(x).all() for x in xs)
+
+
 def _positive_definite(M):
     try:
         np.linalg.cholesky(M)
@@ -93,7 +107,7 @@ class Dynamics:
             x = np.asarray(x, dtype=float)
             if x.ndim not in (1, 2) or x.shape[-1] != self.n:
                 raise ValueError(f"{name}: expected shape ({self.n},) or (B, {self.n}), got {x.shape}")
-            if not math.isfinite(x.sum()) and not np.all(np.isfinite(x)):
+            if not all_finite(x):
                 bad = np.argwhere(~np.isfinite(x))[0]
                 raise ValueError(f"{name}: contains NaN or inf (at index {tuple(int(i) for i in bad)})")
             if x.ndim == 2:

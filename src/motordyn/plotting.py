@@ -22,8 +22,8 @@ from matplotlib.figure import Figure
 
 from . import experiments, metrics
 
-__all__ = ["STYLES", "QUICK_T", "run_cli", "report", "figure",
-           "assumptions_box", "overlay", "absolute_angles_2dof", "com_positions", "mass_positions",
+__all__ = ["STYLES", "QUICK_T", "run_cli", "report", "figure", "assumptions_box", "overlay",
+           "absolute_angles_2dof", "com_positions", "mass_positions", "stick_figures",
            "end_mass_paths", "draw_motion", "save"]
 
 #: line style and legend label of each backend
@@ -212,8 +212,13 @@ def com_positions(dyn, q):
     -------
     ndarray, shape ([T,] n_bodies, 3)
     """
+    return _world_points(dyn, q, _body_coms(dyn)[0])
+
+
+def _world_points(dyn, q, local):
+    """World positions of one body-frame point per body, ``oMi(q) · local_i``."""
     X = dyn.frame_placements(q)
-    return np.einsum("...nij,nj->...ni", X[..., :3, :3], _body_coms(dyn)[0]) + X[..., :3, 3]
+    return np.einsum("...nij,nj->...ni", X[..., :3, :3], local) + X[..., :3, 3]
 
 
 def mass_positions(dyn, q, base=False):
@@ -231,8 +236,24 @@ def mass_positions(dyn, q, base=False):
     -------
     ndarray, shape ([T,] k, 3), or ([T,] k + 1, 3) with ``base``
     """
-    m = com_positions(dyn, q)[..., _body_coms(dyn)[1] > 0, :]
+    com, mass = _body_coms(dyn)
+    m = _world_points(dyn, q, com)[..., mass > 0, :]
     return np.concatenate([np.zeros(m.shape[:-2] + (1, 3)), m], axis=-2) if base else m
+
+
+def stick_figures(exps, trajs):
+    """Per backend, the mass positions with the base along the run, for :func:`draw_motion`.
+
+    Parameters
+    ----------
+    exps, trajs : dict
+        From :func:`run_cli`; each backend uses its own kinematics.
+
+    Returns
+    -------
+    dict of str → ndarray, shape (T, k + 1, 3)
+    """
+    return {b: mass_positions(exps[b].plant, tr.q[:, 0], base=True) for b, tr in trajs.items()}
 
 
 def end_mass_paths(exps, trajs):

@@ -9,13 +9,14 @@ period and held (zero-order hold); the plant and the controller's model are sepa
 
 from __future__ import annotations
 
-import math
 import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .dynamics import all_finite
 
 __all__ = ["Trajectory", "simulate", "SimulationDiverged", "INTEGRATORS", "COORDINATES"]
 
@@ -105,9 +106,19 @@ class Trajectory:
             raise ValueError(f"path: expected a .npz or .csv file name, got {str(path)!r}")
 
 
-def _all_finite(*xs):
-    """Whether every entry of the arrays is finite (one sum on the common path)."""
-    return math.isfinite(sum(float(x.sum()) for x in xs)) or all(np.isfinite(x).all() for x in xs)
+def _finite_rows(fn, q, x):
+    """``fn(q, x) -> (k, n)`` on the rows where both are finite, NaN on the others.
+
+    In the loop, the rows are the batch; at the end of a run, every recorded state (a run
+    that diverged is not recorded after, so its later rows are NaN).
+    """
+    if all_finite(q, x):
+        return fn(q, x)
+    ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
+    out = np.full(x.shape, np.nan)
+    if ok.any():
+        out[ok] = fn(q[ok], x[ok])
+    return out
 
 
 def _progress(steps, progress):
@@ -224,7 +235,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         (a backend may refuse a NaN mass matrix) or disturbing the other runs.
         """
         def g(t, q, x, u):
-            if _all_finite(q, x):
+            if all_finite(q, x):
                 return fn(t, q, x, u)
             keep = np.all(np.isfinite(q) & np.isfinite(x), axis=1)[:, None]
             dq, dx = fn(t, np.where(keep, q, q_start), np.where(keep, x, 0.0), u)
@@ -233,16 +244,6 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
 
     rates = f                                # at an accepted state: finite (diverged rows are frozen)
     f, hamilton = guarded(f), guarded(hamilton)
-
-    def finite_rows(fn, q, x):
-        """``fn(q, x)`` on the batch rows where both are finite, NaN on the others."""
-        if _all_finite(q, x):
-            return fn(q, x)
-        ok = np.all(np.isfinite(q) & np.isfinite(x), axis=1)
-        out = np.full(x.shape, np.nan)
-        if ok.any():
-            out[ok] = fn(q[ok], x[ok])
-        return out
 
     def symplectic_euler(t, q, p, u):
         """``p' = p + dt ṗ(q, p')``, ``q' = q + dt q̇(q, p')``: implicit in ``p'``.
@@ -258,7 +259,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             ok = np.isfinite(change)         # runs blowing up are left to the divergence check
             if not ok.any() or change[ok].max() <= SYMPLECTIC_TOL * (1.0 + np.abs(p2[ok]).max()):
                 break
-        return q + dt * finite_rows(p_velocity, q, p1), p1
+        return q + dt * _finite_rows(p_velocity, q, p1), p1
 
     def step(t, q, x, u):
         if integrator == "euler":
@@ -268,7 +269,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             if coords == "canonical":
                 return symplectic_euler(t, q, x, u)
             qn, pn = symplectic_euler(t, q, plant._momenta(q, x), u)
-            return qn, finite_rows(p_velocity, qn, pn)
+            return qn, _finite_rows(p_velocity, qn, pn)
         k1 = rates(t, q, x, u)
         k2 = f(t + dt / 2, q + dt / 2 * k1[0], x + dt / 2 * k1[1], u)
         k3 = f(t + dt / 2, q + dt / 2 * k2[0], x + dt / 2 * k2[1], u)
@@ -300,7 +301,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             break
         with np.errstate(all="ignore"):
             qn, xn = step(t, q, x, u)
-            vn = finite_rows(velocity, qn, xn)   # NaN on the rows where qn or xn is not finite
+            vn = _finite_rows(velocity, qn, xn)   # NaN on the rows where qn or xn is not finite
         if not np.abs(vn).max() <= max_velocity:                         # NaN compares False
             bad = alive & ~(np.abs(vn).max(axis=1) <= max_velocity)
             diverged_at[bad] = t + dt
@@ -321,27 +322,12 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     return traj
 
 
-def _recorded(fn, Q, V):
-    """``fn(q, v) -> (k, n)`` on every recorded state of a run, NaN on the states never reached.
-
-    A run that diverged stops being recorded, so its later rows are NaN; without such rows the
-    whole run goes through ``fn`` as one reshaped view.
-    """
-    T, B, n = Q.shape
-    ok = ~np.isnan(Q[..., 0])
-    if ok.all():
-        return fn(Q.reshape(-1, n), V.reshape(-1, n)).reshape(T, B, n)
-    out = np.full_like(Q, np.nan)
-    if ok.any():
-        out[ok] = fn(Q[ok], V[ok])
-    return out
-
-
 def _finish(plant, t, Q, V, P, U, R, S, diverged_at, max_velocity):
     """Energies (and momenta, unless integrated: ``P``) of the whole run in one batch call."""
-    B = Q.shape[1]
-    P = _recorded(plant._momenta, Q, V) if P is None else P
-    HL = _recorded(lambda q, v: sum(plant._body_energies(q, v)), Q, V)
+    T, B, n = Q.shape
+    qs, vs = Q.reshape(-1, n), V.reshape(-1, n)
+    P = _finite_rows(plant._momenta, qs, vs).reshape(T, B, n) if P is None else P
+    HL = _finite_rows(lambda q, v: sum(plant._body_energies(q, v)), qs, vs).reshape(T, B, n)
     H = HL.sum(-1)
     diverged = np.isfinite(diverged_at)
     msg = ""
