@@ -34,7 +34,10 @@ def all_finite(*xs):
     -------
     bool
     """
-    return math.isfinite(sum(float(x.sum()) for x in xs)) or all(np.isfinite(x).all() for x in xs)
+    total = 0.0
+    for x in xs:
+        total += x.sum()
+    return math.isfinite(total) or all(np.isfinite(x).all() for x in xs)
 
 
 def _positive_definite(M):
@@ -102,19 +105,18 @@ class Dynamics:
         Returns C-contiguous float arrays of shape (B, n) (one state: B = 1) and the batch
         size, ``None`` when every argument was a single state.
         """
-        out, lead = [], None
-        for name, x in arrays.items():
-            x = np.asarray(x, dtype=float)
+        out, lead = [np.asarray(x, dtype=float) for x in arrays.values()], None
+        for name, x in zip(arrays, out):
             if x.ndim not in (1, 2) or x.shape[-1] != self.n:
                 raise ValueError(f"{name}: expected shape ({self.n},) or (B, {self.n}), got {x.shape}")
-            if not all_finite(x):
-                bad = np.argwhere(~np.isfinite(x))[0]
-                raise ValueError(f"{name}: contains NaN or inf (at index {tuple(int(i) for i in bad)})")
             if x.ndim == 2:
                 if lead is not None and lead != x.shape[0]:
                     raise ValueError(f"{name}: batch size {x.shape[0]} does not match {lead}")
                 lead = x.shape[0]
-            out.append(x)
+        if not all_finite(*out):                 # one check for all; then name the argument
+            name, x = next((nm, x) for nm, x in zip(arrays, out) if not np.all(np.isfinite(x)))
+            bad = np.argwhere(~np.isfinite(x))[0]
+            raise ValueError(f"{name}: contains NaN or inf (at index {tuple(int(i) for i in bad)})")
         if lead is None:
             return [x[None] for x in out], None
         return [np.ascontiguousarray(x) if x.ndim == 2 else np.tile(x, (lead, 1)) for x in out], lead
