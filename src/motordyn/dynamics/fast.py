@@ -16,10 +16,12 @@ import numpy as np
 
 from motordyn import algebra as ga
 from motordyn.dynamics import kernels as K
+from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.solve import diagonal_rule, refuse
 from motordyn.dynamics.base import Dynamics
 from motordyn.dynamics.ga import GADynamics
+from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
 
 __all__ = ["FastGADynamics", "KernelFallbackWarning"]
 
@@ -117,7 +119,8 @@ class FastGADynamics(GADynamics):
         """
         if name in _FAILED:
             return False
-        kernel = (K.PARALLEL if len(q) >= PARALLEL_BATCH else K.SERIAL)[name]
+        table = KA if name in KA.SERIAL else K
+        kernel = (table.PARALLEL if len(q) >= PARALLEL_BATCH else table.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
         if kernel.signatures:
@@ -156,6 +159,9 @@ class FastGADynamics(GADynamics):
 
     def _forward(self, q, v, tau):
         out, diag = np.empty((len(q), self.nv)), np.empty((len(q), 2))
+        if (aba_applies(self, ABA_MIN_DOF_COMPILED) and self._run("aba", q, (v, tau), (out, diag))
+                and not diagonal_rule(diag[:, 0], diag[:, 1]).any()):
+            return out                                # a refused pivot: the Cholesky route decides
         if not self._run("forward", q, (v, tau), (out, diag)):
             return GADynamics._forward(self, q, v, tau)
         self._check(q, diag)

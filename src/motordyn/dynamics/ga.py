@@ -24,6 +24,7 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.algebra.screws import skew
 from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.ga_aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
 from motordyn.dynamics.ga_derivatives import GADerivatives
 
 __all__ = ["GADynamics", "make"]
@@ -188,6 +189,12 @@ class GADynamics(GADerivatives, Dynamics):
             up[:, i] = base if p < 0 else sd[:, p]
             sd[:, i] = up[:, i] + acc[:, i]
         return sd, up
+
+    def _forward(self, q, v, tau):
+        """``q̈`` by the world-frame ABA from ``nv ≥ ABA_MIN_DOF_NUMPY`` (:mod:`~motordyn.dynamics.ga_aba`), else by Cholesky."""
+        if aba_applies(self, ABA_MIN_DOF_NUMPY):
+            return aba_forward(self, q, v, tau, super()._forward)
+        return super()._forward(q, v, tau)
 
     def _gravity(self, q):
         _, L, N, _ = self._kinematics(q)

@@ -377,15 +377,15 @@ def _drivers():
              for k, f in fns.items()})
 
 
-def _source_tag():
-    """A digest of the kernels' two source files.
+def _source_tag(names=("kernels.py", "kernels_algebra.py")):
+    """A digest of the kernels' source files ``names`` (this directory).
 
     numba checks a cached function against its own file only; the drivers carry this
     digest in their names so that an edit of :mod:`~motordyn.dynamics.kernels_algebra`
     also misses the cache.
     """
     h = hashlib.sha1()
-    for name in ("kernels.py", "kernels_algebra.py"):
+    for name in names:
         h.update((Path(__file__).parent / name).read_bytes())
     return h.hexdigest()[:12]
 
