@@ -89,19 +89,19 @@ def aba1(q, Em, v, tau, rb, qdd):
         p = rb.parent[i]
         if p < 0:
             continue
-        for a in range(k):                                             # N^a = N^A - U D⁻¹ Uᵀ
-            for r in range(6):
-                for x in range(6):
-                    NA[i, r, x] -= U[c0 + a, r] * W[c0 + a, x]
-        matvec6(NA[i], c[i], P, False)
+        matvec6(NA[i], c[i], P, False)                                 # N^a c + U D⁻¹ u = N^A c + U D⁻¹ (u - Uᵀ c)
         for a in range(k):
+            g = y[c0 + a] - dot6(W[c0 + a], c[i])
             for r in range(6):
-                P[r] += U[c0 + a, r] * y[c0 + a]
+                P[r] += g * U[c0 + a, r]
         add_into(pA[p], pA[i])                                         # p^A_λ += p^A + N^a c + U D⁻¹ u
         add_into(pA[p], P)
-        for r in range(6):
+        for r in range(6):                                             # N^A_λ += N^a = N^A - U D⁻¹ Uᵀ
             for x in range(6):
-                NA[p, r, x] += NA[i, r, x]
+                acc = NA[i, r, x]
+                for a in range(k):
+                    acc -= U[c0 + a, r] * W[c0 + a, x]
+                NA[p, r, x] += acc
     sd = np.empty((nb, 6))
     for i in range(nb):                                                # forward pass: q̈, ṡ
         p = rb.parent[i]
