@@ -1,6 +1,7 @@
 """O(n) forward dynamics (issue 12): the world-frame ABA against the Cholesky route, and Pinocchio.
 
-``PYTHONPATH=src python benchmarks/bench_aba.py [--quick]``; prints markdown tables (µs per state).
+``PYTHONPATH=src python benchmarks/bench_aba.py [--quick | --anchors]``; prints markdown tables
+(µs per state); ``--anchors`` runs part 2 only.
 
 1. Random revolute chains (``motordyn.model.random_urdf``, seeded as ``motordyn bench``'s),
    n = 8 … 256 (and a finer grid for the crossover): the compiled ABA kernel
@@ -152,6 +153,8 @@ def anchors(B=10000):
 def main():
     print(f"numba threads available: {numba.config.NUMBA_NUM_THREADS}; load average {os.getloadavg()}")
     print(f"ABA_MIN_DOF_NUMPY = {ABA_MIN_DOF_NUMPY}, ABA_MIN_DOF_COMPILED = {ABA_MIN_DOF_COMPILED}")
+    if "--anchors" in sys.argv:
+        return anchors()
     numba.set_num_threads(1)
     grid = (8, 16, 32, 64) if QUICK else (8, 16, 32, 64, 128, 256)
     fine = () if QUICK else (2, 3, 4, 5, 6, 7, 10, 12, 14, 20, 24)

@@ -51,10 +51,16 @@ from motordyn.dynamics.solve import _factor, diagonal_rule
 __all__ = ["ABA_MIN_DOF_NUMPY", "ABA_MIN_DOF_COMPILED", "aba_applies", "articulated_accelerations",
            "aba_forward"]
 
-#: ``nv`` from which the numpy reference's forward_dynamics takes the ABA (benchmarks/bench_aba.py)
-ABA_MIN_DOF_NUMPY = 16
-#: ``nv`` from which the compiled kernels' forward_dynamics take the ABA (benchmarks/bench_aba.py)
-ABA_MIN_DOF_COMPILED = 16
+#: ``nv`` from which the numpy reference's forward_dynamics takes the ABA.  Measured on random
+#: revolute chains (benchmarks/bench_aba.py, 1 thread, load average 4.3 on 2 cores): with
+#: B ≥ 500 states the ABA was already ahead from n = 2 (Cholesky/ABA 1.0–2.4 up to n = 32), at
+#: B = 100 within ±10 % up to n = 16 (0.91–1.14) and ahead from n = 32 (1.72; 2.0 at 64,
+#: 8–12 at 128–256): the crossover is n ≈ 32 at every batch size measured
+ABA_MIN_DOF_NUMPY = 32
+#: ``nv`` from which the compiled kernels' forward_dynamics take the ABA.  Measured on random
+#: revolute chains (benchmarks/bench_aba.py, 1 thread): Cholesky/ABA 0.4–0.9 up to n = 24,
+#: 1.02 at n = 32, 2.1 at 64, 12 at 128, 25 at 256: the crossover is n ≈ 32
+ABA_MIN_DOF_COMPILED = 32
 
 
 def aba_applies(dyn, min_dof):
