@@ -95,6 +95,9 @@ class PublicInterface(DerivativeInterface):
     def forward_dynamics(self, q, v, tau):
         """Joint accelerations ``M⁻¹ (τ - C v - g)``, by a Cholesky solve (Eq. 120).
 
+        The GA backend takes the O(n) world-frame articulated-body algorithm instead from
+        ``nv ≥ 32`` on robots without mimic joints (:mod:`motordyn.dynamics.ga_aba`).
+
 
         Parameters
         ----------
