@@ -98,7 +98,6 @@ class PublicInterface(DerivativeInterface):
         The GA backend takes the O(n) world-frame articulated-body algorithm instead from
         ``nv ≥ 32`` on robots without mimic joints (:mod:`motordyn.dynamics.ga_aba`).
 
-
         Parameters
         ----------
         q : array_like, shape (nq,) or (B, nq)
