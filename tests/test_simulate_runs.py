@@ -71,8 +71,10 @@ def test_every_run_singular_returns_what_was_reached(pendulum):
 
 
 # ------------------------------------------------------------------------ symplectic cap
-def test_symplectic_iteration_cap_warns_and_flags_the_run(arm):
-    """pd_2dof at dt = 50 ms: the fixed point of p' is not reached in 50 iterations."""
+def test_symplectic_iteration_cap_warns_and_flags_the_run(arm, monkeypatch):
+    """pd_2dof at dt = 50 ms, the cap lowered to 3: Newton solves p' of the step from rest
+    within it, not the next ones (at the default cap of 50 it converges)."""
+    monkeypatch.setattr(S, "SYMPLECTIC_MAX_ITER", 3)
     exp = E.get("pd_2dof", backend="pinocchio")
     with pytest.warns(SymplecticNotConverged, match="did not converge"):
         tr = exp.run(dt=0.05, t_final=0.2, integrator="symplectic")

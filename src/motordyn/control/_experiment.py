@@ -160,7 +160,7 @@ class Experiment:
             Duration, integration step and control period (s).
         record_dt : float, optional
             Record every ``record_dt`` seconds (a multiple of ``dt``) instead of every step.
-        integrator : {"euler", "symplectic", "rk4"}, optional
+        integrator : {"euler", "symplectic", "midpoint", "rk4"}, optional
         coords : {"canonical", "joint"}, optional
         q0, v0 : array_like, shape (n,) or (B, n), optional
             Initial state (rad, rad/s); a batch ``(B, n)`` runs ``B`` simulations at once.

@@ -3,7 +3,8 @@
 A :class:`Stepper` holds what a step needs besides the state (the plant, ``dt``, the
 disturbance, the last Hamiltonian gradient); each integrator is one method taking
 ``(t, q, x, u)`` (``x = p`` in canonical coordinates, ``q̇`` in joint coordinates) and
-returning ``(q', x', unconverged)``, the last a per-run flag (symplectic Euler only).
+returning ``(q', x', unconverged)``, the last a per-run flag (the implicit steps only,
+solved in :mod:`motordyn.control._implicit`).
 :func:`advance` takes one step of the whole batch, stopping the runs whose mass matrix
 turns singular; :class:`Runs` keeps each run's status.
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from motordyn.control import _implicit
 from motordyn.dynamics.base import SingularMassMatrixError, all_finite
 
 
@@ -37,7 +39,7 @@ class Stepper:
     Parameters
     ----------
     plant : Dynamics
-    integrator : {"euler", "symplectic", "rk4"}
+    integrator : {"euler", "symplectic", "midpoint", "rk4"}
     coords : {"canonical", "joint"}
     dt : float
         Step (s).
@@ -46,7 +48,8 @@ class Stepper:
     q_start : ndarray, shape (B, n)
         Valid positions, where rows whose state is not finite are evaluated instead.
     max_iter, tol : int, float
-        Cap and relative tolerance of the symplectic step's fixed-point iteration.
+        Cap and relative tolerance of the implicit steps' Newton iteration (``self.newton``,
+        whose ``iterations`` is the count of the last step).
     """
 
     def __init__(self, plant, integrator, coords, dt, disturbance, q_start, max_iter, tol):
@@ -57,6 +60,7 @@ class Stepper:
         self.step = getattr(self, f"_{integrator}")
         self.terms = plant.batch                 # the contract's batch entry points
         self.euclidean = plant.cspace.euclidean
+        self.newton = _implicit.Newton(max_iter, tol, "derivatives" in plant.capabilities)
         self._memo = []
 
     def move(self, q, dq, h):
@@ -129,35 +133,23 @@ class Stepper:
         return qn, x + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]), None
 
     def _symplectic(self, t, q, x, u):
-        """Symplectic Euler on ``(q, p)``; in joint coordinates through ``p = M(q) q̇``."""
+        """Symplectic Euler on ``(q, p)`` (:func:`motordyn.control._implicit.symplectic_euler`)."""
+        return self._implicit(_implicit.symplectic_euler, t, q, x, u)
+
+    def _midpoint(self, t, q, x, u):
+        """The implicit midpoint rule on ``(q, p)`` (:func:`motordyn.control._implicit.midpoint`)."""
+        return self._implicit(_implicit.midpoint, t, q, x, u)
+
+    def _implicit(self, step, t, q, x, u):
+        """``step`` on ``(q, p)``; in joint coordinates through ``p = M(q) q̇``."""
         if self.coords == "canonical":
-            return self._symplectic_euler(t, q, x, u)
-        qn, pn, slow = self._symplectic_euler(t, q, self.terms.momenta(q, x), u)
-        return qn, finite_rows(self.terms.velocities, qn, pn), slow
+            return step(self, t, q, x, u)
+        qn, pn, slow = step(self, t, q, self.terms.momenta(q, x), u)
+        return qn, self.speeds(qn, pn), slow
 
-    def _symplectic_euler(self, t, q, p, u):
-        """``p' = p + dt ṗ(q, p')``, ``q' = q + dt q̇(q, p')``: implicit in ``p'``.
-
-        Solved by fixed-point iteration from the explicit guess; the map contracts by
-        ``O(dt |q̇|)``, so a few iterations reach rounding level at the usual steps.  The
-        rows still moving after ``max_iter`` iterations are flagged.
-        """
-        dt, slow = self.dt, None
-        p1 = p + dt * self._guarded(self._hamilton, t, q, p, u)[1]
-        for _ in range(self.max_iter):
-            p2 = p + dt * self._guarded(self._hamilton, t, q, p1, u)[1]
-            change = np.abs(p2 - p1)
-            p1 = p2
-            ok = np.isfinite(change)         # runs blowing up are left to the divergence check
-            if not ok.any():
-                break
-            bound = self.tol * (1.0 + np.abs(p2[ok]).max())
-            if change[ok].max() <= bound:
-                break
-        else:
-            with np.errstate(invalid="ignore"):
-                slow = change.max(axis=1) > bound      # NaN rows compare False
-        return self.move(q, finite_rows(self.terms.velocities, q, p1), dt), p1, slow
+    def speeds(self, q, p):
+        """``q̇ = M(q)⁻¹ p``, NaN on the rows where ``q`` or ``p`` is not finite."""
+        return finite_rows(self.terms.velocities, q, p)
 
 
 # ------------------------------------------------------------------ the batch
@@ -207,7 +199,7 @@ class Runs:
     B : int
         Number of runs.
     max_iter, tol : int, float
-        The symplectic iteration's cap and tolerance, for the messages.
+        The implicit steps' Newton iteration cap and tolerance, for the messages.
     """
 
     def __init__(self, B, max_iter, tol):
@@ -249,7 +241,7 @@ class Runs:
         reasons = [list(r) for r in self.reasons]
         for b in np.flatnonzero(self.slow_steps):
             status[b] = "unconverged" if status[b] == "ok" else status[b]
-            reasons[b].append(f"symplectic iteration not converged after {self.max_iter} "
+            reasons[b].append(f"implicit step's Newton iteration not converged after {self.max_iter} "
                               f"iterations at {self.slow_steps[b]} step(s), first from t = "
                               f"{self.slow_first[b]:.4g} s")
         return status.astype(str), np.array(["; ".join(r) for r in reasons])
@@ -269,9 +261,9 @@ class Runs:
         return "; ".join(parts) + "; returned up to that point" + detail
 
     def slow_message(self):
-        """The warning on the unconverged symplectic steps."""
+        """The warning on the unconverged implicit steps."""
         idx = np.flatnonzero(self.slow_steps)
-        return (f"symplectic Euler: the fixed-point iteration for p' did not converge "
+        return (f"implicit step (symplectic or midpoint): the Newton iteration did not converge "
                 f"(relative change > {self.tol:g}) within {self.max_iter} iterations in "
                 f"{len(idx)} of {self.B} run(s): " + ", ".join(
                     f"run {k} at {self.slow_steps[k]} step(s) from t = {self.slow_first[k]:.4g} s"

@@ -27,9 +27,9 @@ __all__ = ["Trajectory", "simulate", "SimulationDiverged", "SymplecticNotConverg
            "INTEGRATORS", "COORDINATES", "SYMPLECTIC_MAX_ITER", "SYMPLECTIC_TOL",
            "MAX_RECORD_BYTES", "record_bytes"]
 
-INTEGRATORS = ("euler", "symplectic", "rk4")
+INTEGRATORS = ("euler", "symplectic", "midpoint", "rk4")
 COORDINATES = ("canonical", "joint")
-#: fixed-point iterations of the implicit symplectic Euler step: cap and relative tolerance
+#: Newton iterations of an implicit step (symplectic Euler, midpoint): cap and relative tolerance
 SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL = 50, 1e-13
 #: the largest trajectory :func:`simulate` allocates (bytes, see :func:`record_bytes`)
 MAX_RECORD_BYTES = 2 * 1024**3
@@ -40,7 +40,7 @@ class SimulationDiverged(RuntimeWarning):
 
 
 class SymplecticNotConverged(RuntimeWarning):
-    """The implicit symplectic Euler step hit its iteration cap without converging."""
+    """An implicit step (symplectic Euler or midpoint) hit its iteration cap without converging."""
 
 
 @dataclass
@@ -70,7 +70,7 @@ class Trajectory:
     status : ndarray of str, shape (B,)
         Per run: ``"ok"``; ``"diverged"`` (a non-finite state or ``|q̇|`` past
         ``max_velocity``); ``"singular"`` (the plant's mass matrix could not be solved);
-        ``"unconverged"`` (ran to the end, but the symplectic step hit its iteration cap).
+        ``"unconverged"`` (ran to the end, but an implicit step hit its iteration cap).
     reason : ndarray of str, shape (B,)
         Per run, why (e.g. ``"singular M at t = 0.002 s ..."``), ``""`` for ``"ok"``.
     """
@@ -180,14 +180,19 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         Duration and integration step (s); the article uses explicit Euler at 1 ms.
     control_dt : float, optional
         Control period (s), a multiple of ``dt`` (default ``dt``).
-    integrator : {"euler", "symplectic", "rk4"}
-        Explicit Euler; symplectic Euler on ``(q, p)`` (``p' = p + dt ṗ(q, p')``, then
-        ``q' = q + dt q̇(q, p')``, implicit in ``p'`` and solved by fixed-point iteration, so
-        it stays symplectic for the non-separable ``H = ½ pᵀ M(q)⁻¹ p + V(q)``; with
-        ``coords="joint"`` the same step is taken through ``p = M(q) q̇``); classical
-        Runge-Kutta 4.  A symplectic step still moving after
-        :data:`SYMPLECTIC_MAX_ITER` iterations warns :class:`SymplecticNotConverged` and
-        flags its run ``"unconverged"``.
+    integrator : {"euler", "symplectic", "midpoint", "rk4"}
+        Explicit Euler (first order); symplectic Euler on ``(q, p)`` (``p' = p + dt ṗ(q, p')``,
+        then ``q' = q ⊕ dt q̇(q, p')``, first order); the implicit midpoint rule on ``(q, p)``
+        (``ξ = dt q̇(q_m, p_m)``, ``p' = p + dt ṗ(q_m, p_m)`` at ``q_m = q ⊕ ξ/2``,
+        ``p_m = (p + p')/2``, then ``q' = q ⊕ ξ``, second order); classical Runge-Kutta 4.
+        The two implicit steps are solved by Newton's method with the exact Jacobian
+        :meth:`~motordyn.Dynamics.hamilton_jacobian` (a fixed-point iteration on a plant
+        without the capability ``"derivatives"``), see :mod:`motordyn.control._implicit`;
+        they stay symplectic for the non-separable ``H = ½ pᵀ M(q)⁻¹ p + V(q)`` on
+        vector-space joints.  With ``coords="joint"`` they are taken through
+        ``p = M(q) q̇``.  A step still moving after :data:`SYMPLECTIC_MAX_ITER` iterations
+        warns :class:`SymplecticNotConverged` and flags its run ``"unconverged"``.  The
+        torque ``u`` is held over the step; a disturbance is evaluated at each iterate.
     coords : {"canonical", "joint"}
         Integrate ``(q, p)`` (Eqs. 34, 36) or ``(q, q̇)`` (Eqs. 119-120).
     disturbance : callable, optional

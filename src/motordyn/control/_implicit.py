@@ -1,0 +1,156 @@
+"""The implicit steps of the simulator, solved by Newton's method with the exact Jacobian.
+
+Both steps act on ``(q, p)`` with the controller torque ``u`` held over the step (the
+disturbance ``d(t, q, q̇)`` is evaluated at each iterate, as in the explicit stages):
+
+* symplectic Euler, first order: ``p' = p + dt ṗ(q, p')``, ``q' = q ⊕ dt q̇(q, p')``; the
+  unknown is ``p'``, the residual ``R(p') = p' - p - dt ṗ(q, p')`` and its Jacobian
+  ``I - dt ∂ṗ/∂p(q, p')``;
+* the implicit midpoint rule, second order: unknowns the tangent increment ``ξ`` and ``p'``,
+  ``q_m = q ⊕ ξ/2``, ``p_m = (p + p')/2``, ``ξ = dt q̇(q_m, p_m)``,
+  ``p' = p + dt ṗ(q_m, p_m)``, ``q' = q ⊕ ξ``; the Jacobian of the residual is
+  ``I - dt/2 A(q_m, p_m)`` with ``A`` the Jacobian of Hamilton's vector field
+  (:meth:`~motordyn.Dynamics.hamilton_jacobian`, ``q``-derivatives along ``q_m ⊕ δ``).  On
+  vector-space joints ``∂q_m/∂ξ = I/2`` exactly; on Lie-group joints (ball, floating,
+  planar) the differential of ``q ⊕ ξ/2`` (the right Jacobian of the exponential, ``I +
+  O(|ξ|)``) is taken as the identity, an ``O(dt² |q̇|)`` error of the Jacobian that slows
+  Newton's convergence from quadratic to a linear rate of that order, not the solution.
+  Both steps are symplectic on vector-space joints; on Lie-group joints they are first and
+  second order, without the symplectic claim.
+
+:class:`Newton` iterates ``z ← z - J⁻¹ R(z)`` on the whole batch.  The Jacobian (one
+backend call, much dearer than a residual) is kept from step to step and evaluated anew at
+the current iterate when the iteration stops contracting by :data:`CONTRACTION` per
+iteration (a kept Jacobian is within ``O(dt)`` of the current one, so it contracts by
+``O(dt²)``).  A plant without the capability ``"derivatives"`` (MuJoCo) has no Jacobian:
+``J = I`` is used, which makes the iteration the fixed point ``p' ← p + dt ṗ(q, p')``
+(linear convergence at the rate ``O(dt |∂ṗ/∂p|)``), so every backend can take the steps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Newton", "CONTRACTION", "symplectic_euler", "midpoint"]
+
+#: a kept Jacobian is re-evaluated when an iteration's correction exceeds this fraction of the previous one
+CONTRACTION = 1e-3
+
+
+class Newton:
+    """Batched Newton iteration with a kept Jacobian (see the module docstring).
+
+    Parameters
+    ----------
+    max_iter, tol : int, float
+        Cap on the iterations of one step, and the relative tolerance: a step has converged
+        when every finite row's correction is at most ``tol (1 + max |z|)``.
+    exact : bool
+        Whether the plant has the exact Jacobian (capability ``"derivatives"``); without it
+        ``J = I`` (the fixed-point iteration).
+
+    Attributes
+    ----------
+    iterations : int
+        Corrections applied in the last step (the most any row needed).
+    jacobians : int
+        Jacobian evaluations so far.
+    """
+
+    def __init__(self, max_iter, tol, exact):
+        self.max_iter, self.tol, self.exact = max_iter, tol, exact
+        self.iterations, self.jacobians = 0, 0
+        self._kept = None                     # J⁻¹ of the batch, (B, m, m)
+
+    def solve(self, residual, jacobian, z):
+        """``(z, slow)``: the root of ``residual`` from ``z``; ``slow`` flags the rows not
+        converged after ``max_iter`` iterations (None when all did).
+
+        ``residual(z) -> (B, m)``; ``jacobian(z) -> (B, m, m)``, called only when ``exact``.
+        """
+        inv = self._kept if self._kept is not None and len(self._kept) == len(z) else None
+        slow, last, k = None, None, 0
+        for k in range(1, self.max_iter + 1):
+            r = residual(z)
+            if inv is None and self.exact:
+                inv, self.jacobians = _inverse(jacobian(z)), self.jacobians + 1
+            dz = r if inv is None else np.einsum("bij,bj->bi", inv, r)
+            z = z - dz
+            change = np.abs(dz)
+            ok = np.isfinite(change)         # runs blowing up are left to the divergence check
+            if not ok.any():
+                break
+            bound = self.tol * (1.0 + np.abs(z[ok]).max())
+            worst = change[ok].max()
+            if worst <= bound:
+                break
+            if last is not None and worst > CONTRACTION * last:
+                inv = None                   # stale: evaluated anew at the current iterate
+            last = worst
+        else:
+            with np.errstate(invalid="ignore"):
+                slow = change.max(axis=1) > bound      # NaN rows compare False
+        self._kept, self.iterations = inv, k
+        return z, slow
+
+
+def _inverse(J):
+    """``J⁻¹`` per row; a row whose ``J`` is singular (or not finite) gets ``I`` (a fixed-point step)."""
+    eye = np.eye(J.shape[-1])
+    good = np.all(np.isfinite(J), axis=(1, 2))
+    J = np.where(good[:, None, None], J, eye)
+    try:
+        return np.linalg.inv(J)
+    except np.linalg.LinAlgError:
+        out = np.empty_like(J)
+        for b in range(len(J)):
+            try:
+                out[b] = np.linalg.inv(J[b])
+            except np.linalg.LinAlgError:
+                out[b] = eye
+        return out
+
+
+def _field_jacobian(stepper, q, p, u):
+    """``A = ∂(q̇, ṗ)/∂(q, p)`` (B, 2n, 2n) on the finite rows, zero on the others."""
+    n = stepper.plant.nv
+    A = np.zeros((len(p), 2 * n, 2 * n))
+    ok = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(p), axis=1)
+    if ok.any():
+        A[ok] = stepper.plant.hamilton_jacobian(q[ok], p[ok], u[ok])
+    return A
+
+
+def symplectic_euler(stepper, t, q, p, u):
+    """``(q', p', slow)`` of one symplectic Euler step from ``(q, p)``."""
+    dt, n, rates = stepper.dt, stepper.plant.nv, stepper._guarded
+    eye = np.eye(n)
+
+    def residual(z):
+        return z - p - dt * rates(stepper._hamilton, t, q, z, u)[1]
+
+    def jacobian(z):
+        return eye - dt * _field_jacobian(stepper, q, z, u)[:, n:, n:]
+
+    p1, slow = stepper.newton.solve(residual, jacobian, p + dt * rates(stepper._hamilton, t, q, p, u)[1])
+    return stepper.move(q, stepper.speeds(q, p1), dt), p1, slow
+
+
+def midpoint(stepper, t, q, p, u):
+    """``(q', p', slow)`` of one implicit midpoint step from ``(q, p)``."""
+    dt, n, rates = stepper.dt, stepper.plant.nv, stepper._guarded
+    eye = np.eye(2 * n)
+
+    def middle(z):
+        return stepper.move(q, z[:, :n], 0.5), 0.5 * (p + z[:, n:])
+
+    def residual(z):
+        dq, dp = rates(stepper._hamilton, t + dt / 2, *middle(z), u)
+        return z - np.concatenate([dt * dq, p + dt * dp], axis=1)
+
+    def jacobian(z):
+        return eye - dt / 2 * _field_jacobian(stepper, *middle(z), u)
+
+    dq, dp = rates(stepper._hamilton, t, q, p, u)
+    z, slow = stepper.newton.solve(residual, jacobian, np.concatenate([dt * dq, p + dt * dp], axis=1))
+    return stepper.move(q, z[:, :n], 1.0), z[:, n:], slow
