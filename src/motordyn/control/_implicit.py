@@ -12,29 +12,36 @@ disturbance ``d(t, q, q̇)`` is evaluated at each iterate, as in the explicit st
   ``I - dt/2 A(q_m, p_m)`` with ``A`` the Jacobian of Hamilton's vector field
   (:meth:`~motordyn.Dynamics.hamilton_jacobian`, ``q``-derivatives along ``q_m ⊕ δ``).  On
   vector-space joints ``∂q_m/∂ξ = I/2`` exactly; on Lie-group joints (ball, floating,
-  planar) the differential of ``q ⊕ ξ/2`` (the right Jacobian of the exponential, ``I +
-  O(|ξ|)``) is taken as the identity, an ``O(dt² |q̇|)`` error of the Jacobian that slows
-  Newton's convergence from quadratic to a linear rate of that order, not the solution.
+  planar) ``q ⊕ ξ/2`` has the differential ``½ Jr(ξ/2)``, ``Jr`` the right Jacobian of the
+  exponential, ``Jr(x) = I - ½ ad(x) + O(|x|²)`` per joint, used to first order (the chart
+  term of :meth:`~motordyn.Dynamics.linearize`): an ``O(dt³ |q̇|² |A|)`` error of the
+  Jacobian, which makes Newton's convergence linear at that rate near the root instead of
+  quadratic, and leaves the solution unchanged.
   Both steps are symplectic on vector-space joints; on Lie-group joints they are first and
   second order, without the symplectic claim.
 
-:class:`Newton` iterates ``z ← z - J⁻¹ R(z)`` on the whole batch.  The Jacobian (one
-backend call, much dearer than a residual) is kept from step to step and evaluated anew at
-the current iterate when the iteration stops contracting by :data:`CONTRACTION` per
-iteration (a kept Jacobian is within ``O(dt)`` of the current one, so it contracts by
-``O(dt²)``).  A plant without the capability ``"derivatives"`` (MuJoCo) has no Jacobian:
-``J = I`` is used, which makes the iteration the fixed point ``p' ← p + dt ṗ(q, p')``
-(linear convergence at the rate ``O(dt |∂ṗ/∂p|)``), so every backend can take the steps.
+:class:`Newton` iterates ``z ← z - J⁻¹ R(z)`` on the whole batch.  The exact Jacobian (one
+backend call, 50 to 150 residuals' worth on the numpy GA backend) is evaluated at the
+current iterate at the first step, and again whenever the residual shrinks by less than
+:data:`CONTRACTION` in an iteration; in between, the kept ``J⁻¹`` is corrected by Broyden's
+rank-one update from each iteration's step and residual change, so the iteration stays
+superlinear at a fraction of the cost (a simplified Newton method, as stiff solvers reuse
+their Jacobians).  A plant without the capability ``"derivatives"`` (MuJoCo) has no
+Jacobian: ``J = I`` is used and not updated, which makes the iteration the fixed point
+``p' ← p + dt ṗ(q, p')`` (linear convergence at the rate ``O(dt |∂ṗ/∂p|)``), so every
+backend can take the steps.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from motordyn.dynamics._interface_derivatives import _chart
+
 __all__ = ["Newton", "CONTRACTION", "symplectic_euler", "midpoint"]
 
-#: a kept Jacobian is re-evaluated when an iteration's correction exceeds this fraction of the previous one
-CONTRACTION = 1e-3
+#: the Jacobian is re-evaluated when an iteration's residual exceeds this fraction of the previous one
+CONTRACTION = 0.1
 
 
 class Newton:
@@ -69,29 +76,41 @@ class Newton:
         ``residual(z) -> (B, m)``; ``jacobian(z) -> (B, m, m)``, called only when ``exact``.
         """
         inv = self._kept if self._kept is not None and len(self._kept) == len(z) else None
-        slow, last, k = None, None, 0
+        slow, last, k, prev = None, None, 0, None
         for k in range(1, self.max_iter + 1):
             r = residual(z)
-            if inv is None and self.exact:
-                inv, self.jacobians = _inverse(jacobian(z)), self.jacobians + 1
-            dz = r if inv is None else np.einsum("bij,bj->bi", inv, r)
-            z = z - dz
-            change = np.abs(dz)
-            ok = np.isfinite(change)         # runs blowing up are left to the divergence check
+            ok = np.isfinite(r)              # runs blowing up are left to the divergence check
             if not ok.any():
                 break
             bound = self.tol * (1.0 + np.abs(z[ok]).max())
-            worst = change[ok].max()
-            if worst <= bound:
+            size = np.abs(r[ok]).max()
+            if self.exact and (inv is None or (last is not None and bound < size > CONTRACTION * last)):
+                inv, self.jacobians = _inverse(jacobian(z)), self.jacobians + 1   # at the current iterate
+            elif prev is not None and inv is not None:
+                inv = _broyden(inv, prev[0], r - prev[1])
+            last = size
+            dz = r if inv is None else np.einsum("bij,bj->bi", inv, r)
+            z, prev = z - dz, (-dz, r)
+            change = np.abs(dz)
+            ok = np.isfinite(change)
+            if not ok.any() or change[ok].max() <= bound:
                 break
-            if last is not None and worst > CONTRACTION * last:
-                inv = None                   # stale: evaluated anew at the current iterate
-            last = worst
         else:
             with np.errstate(invalid="ignore"):
                 slow = change.max(axis=1) > bound      # NaN rows compare False
         self._kept, self.iterations = inv, k
         return z, slow
+
+
+def _broyden(H, s, y):
+    """Broyden's ("good") update of ``H ≈ J⁻¹`` by the step ``s`` and the residual change ``y``."""
+    Hy = np.einsum("bij,bj->bi", H, y)
+    sH = np.einsum("bi,bij->bj", s, H)
+    den = np.einsum("bi,bi->b", s, Hy)
+    use = np.isfinite(den) & (np.abs(den) > 1e-300) & np.all(np.isfinite(Hy), axis=1)
+    with np.errstate(all="ignore"):
+        upd = (s - Hy)[:, :, None] * sH[:, None, :] / np.where(use, den, 1.0)[:, None, None]
+    return H + np.where(use[:, None, None], upd, 0.0)
 
 
 def _inverse(J):
@@ -149,7 +168,10 @@ def midpoint(stepper, t, q, p, u):
         return z - np.concatenate([dt * dq, p + dt * dp], axis=1)
 
     def jacobian(z):
-        return eye - dt / 2 * _field_jacobian(stepper, *middle(z), u)
+        A = _field_jacobian(stepper, *middle(z), u)
+        if not stepper.euclidean:            # ∂q_m/∂ξ = ½ Jr(ξ/2), Jr = I - ½ ad(ξ/2) + O(|ξ|²)
+            A[:, :, :n] += A[:, :, :n] @ _chart(stepper.plant, 0.5 * z[:, :n])
+        return eye - dt / 2 * A
 
     dq, dp = rates(stepper._hamilton, t, q, p, u)
     z, slow = stepper.newton.solve(residual, jacobian, np.concatenate([dt * dq, p + dt * dp], axis=1))
