@@ -55,6 +55,9 @@ class Newton:
     exact : bool
         Whether the plant has the exact Jacobian (capability ``"derivatives"``); without it
         ``J = I`` (the fixed-point iteration).
+    reuse : bool
+        Keep the Jacobian across iterations and steps, with Broyden's updates (default);
+        ``False``: Newton's method proper, the Jacobian evaluated at every iterate.
 
     Attributes
     ----------
@@ -64,8 +67,8 @@ class Newton:
         Jacobian evaluations so far.
     """
 
-    def __init__(self, max_iter, tol, exact):
-        self.max_iter, self.tol, self.exact = max_iter, tol, exact
+    def __init__(self, max_iter, tol, exact, reuse=True):
+        self.max_iter, self.tol, self.exact, self.reuse = max_iter, tol, exact, reuse
         self.iterations, self.jacobians = 0, 0
         self._kept = None                     # J⁻¹ of the batch, (B, m, m)
 
@@ -84,7 +87,8 @@ class Newton:
                 break
             bound = self.tol * (1.0 + np.abs(z[ok]).max())
             size = np.abs(r[ok]).max()
-            if self.exact and (inv is None or (last is not None and bound < size > CONTRACTION * last)):
+            if self.exact and (inv is None or not self.reuse
+                               or (last is not None and bound < size > CONTRACTION * last)):
                 inv, self.jacobians = _inverse(jacobian(z)), self.jacobians + 1   # at the current iterate
             elif prev is not None and inv is not None:
                 inv = _broyden(inv, prev[0], r - prev[1])
