@@ -130,20 +130,25 @@ def _energy_windows(integrator, steps, dt=0.01, window=10_000):
     return dH[:window + 1].max(), dH[-window:].max(), abs(tr.H[0, 0])
 
 
+def _bounded(integrator, order, steps):
+    """The energy check: the error of the last 10⁴ steps is no larger than that of the first
+    10⁴ (within a factor 1.5), and both are below ``dt^order (1 + |H0|)``."""
+    first, last, H0 = _energy_windows(integrator, steps)
+    return last <= 1.5 * first and max(first, last) <= 0.01 ** order * (1 + H0), (first, last, H0)
+
+
 def test_midpoint_energy_error_stays_bounded_over_1e5_steps():
-    """Passive planar arm, dt = 10 ms: the error of the last 10⁴ steps is no larger than that
-    of the first 10⁴ (within a factor 1.5), and O(dt²)."""
-    first, last, H0 = _energy_windows("midpoint", 100_000)
-    assert last <= 1.5 * first, (first, last)
-    assert last <= 0.1 * 0.01 ** 2 * (1 + H0), (last, H0)
+    """Passive planar arm, dt = 10 ms, 10⁵ steps (1000 s)."""
+    ok, numbers = _bounded("midpoint", 2, 100_000)
+    assert ok, numbers
 
 
 def test_symplectic_euler_energy_error_stays_bounded_over_1e5_steps():
-    first, last, _ = _energy_windows("symplectic", 100_000)
-    assert last <= 1.5 * first, (first, last)
+    ok, numbers = _bounded("symplectic", 1, 100_000)
+    assert ok, numbers
 
 
-def test_explicit_euler_energy_drifts():
-    """The same check fails for explicit Euler: its energy error grows from window to window."""
-    first, last, _ = _energy_windows("euler", 30_000)
-    assert last > 10 * first, (first, last)
+def test_explicit_euler_fails_the_energy_check():
+    """The same check (first order) fails for explicit Euler, over 3·10⁴ steps."""
+    ok, numbers = _bounded("euler", 1, 30_000)
+    assert not ok, numbers

@@ -34,6 +34,7 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
+_READY = set()          # ids of the kernels that ran in this process (numba's signatures cost ~0.1 ms a call)
 
 
 #: joint types whose motors the kernels compute; any other runs :meth:`Joint.motor` in numpy
@@ -120,7 +121,7 @@ class FastGADynamics(GADynamics):
         kernel = (K.PARALLEL if len(q) >= PARALLEL_BATCH else K.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
-        if kernel.signatures:
+        if id(kernel) in _READY:
             kernel(*args)
             return True
         try:
@@ -131,6 +132,7 @@ class FastGADynamics(GADynamics):
                           "reference recursion computes it instead (same results, slower)",
                           KernelFallbackWarning, stacklevel=4)
             return False
+        _READY.add(id(kernel))
         return True
 
     def _check(self, q, diag):
