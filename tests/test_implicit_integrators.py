@@ -97,6 +97,22 @@ def test_without_derivatives_the_iteration_is_the_fixed_point(monkeypatch):
         assert np.allclose(a, b, rtol=1e-11, atol=1e-13)
 
 
+@pytest.mark.parametrize("integrator", ["symplectic", "midpoint"])
+def test_mujoco_without_derivatives_and_joint_coordinates_take_the_same_step(integrator):
+    """MuJoCo (no capability "derivatives": the fixed point) and joint coordinates (through
+    p = M q̇) reproduce the canonical Newton run on the GA backend."""
+    mujoco = pytest.importorskip("mujoco")  # noqa: F841
+    ga, mj = load("planar_2dof", "ga"), load("planar_2dof", "mujoco")
+    assert "derivatives" not in mj.capabilities
+    runs = [simulate(d, Passive(d), [0.5, 0.3], [1.0, -1.0], t_final=0.1, dt=1e-3,
+                     integrator=integrator, coords=c, progress=False)
+            for d, c in ((ga, "canonical"), (mj, "canonical"), (ga, "joint"))]
+    assert all(r.status.tolist() == ["ok"] for r in runs)
+    for r in runs[1:]:
+        assert np.allclose(r.q, runs[0].q, rtol=1e-9, atol=1e-12)
+        assert np.allclose(r.v, runs[0].v, rtol=1e-9, atol=1e-12)
+
+
 # ------------------------------------------------------------------------ order of convergence
 def _final(dyn, q0, v0, integrator, dt, t_final=0.2):
     tr = simulate(dyn, Passive(dyn), q0, v0, t_final=t_final, dt=dt, integrator=integrator,
