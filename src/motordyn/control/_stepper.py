@@ -54,7 +54,6 @@ class Stepper:
 
     def __init__(self, plant, integrator, coords, dt, disturbance, q_start, max_iter, tol):
         self.plant, self.coords, self.dt, self.q_start = plant, coords, dt, q_start
-        self.max_iter, self.tol = max_iter, tol
         self.dist = (lambda t, q, v: 0.0) if disturbance is None else disturbance
         self.rates = self._hamilton if coords == "canonical" else self._joint
         self.step = getattr(self, f"_{integrator}")
