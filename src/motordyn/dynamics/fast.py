@@ -16,6 +16,7 @@ import numpy as np
 
 from motordyn import algebra as ga
 from motordyn.dynamics import kernels as K
+from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.solve import diagonal_rule, refuse
 from motordyn.dynamics.base import Dynamics
@@ -117,7 +118,8 @@ class FastGADynamics(GADynamics):
         """
         if name in _FAILED:
             return False
-        kernel = (K.PARALLEL if len(q) >= PARALLEL_BATCH else K.SERIAL)[name]
+        drivers = K if name in K.SERIAL else KD
+        kernel = (drivers.PARALLEL if len(q) >= PARALLEL_BATCH else drivers.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
         if kernel.signatures:
@@ -193,3 +195,42 @@ class FastGADynamics(GADynamics):
         nb = self.model.n_bodies
         T, V = np.empty((len(q), nb)), np.empty((len(q), nb))
         return (T, V) if self._run("energies", q, (v,), (T, V)) else GADynamics._body_energies(self, q, v)
+
+    # ------------------------------------------------------------ derivatives (kernels_derivatives.py)
+    def _rnea_derivatives(self, q, v, a):
+        dq, dv = np.empty((2, len(q), self.nv, self.nv))
+        if self._run("rnea_derivatives", q, (v, a), (dq, dv)):
+            return dq, dv
+        return GADynamics._rnea_derivatives(self, q, v, a)
+
+    def _gravity_derivative(self, q):
+        dg = np.empty((len(q), self.nv, self.nv))
+        return dg if self._run("gravity_derivative", q, (), (dg,)) else GADynamics._gravity_derivative(self, q)
+
+    def _forward_derivatives(self, q, v, tau):
+        dq, dv, Minv = np.empty((3, len(q), self.nv, self.nv))
+        diag = np.empty((len(q), 2))
+        if not self._run("forward_derivatives", q, (v, tau), (dq, dv, Minv, diag)):
+            return GADynamics._forward_derivatives(self, q, v, tau)
+        self._check(q, diag)
+        return dq, dv, Minv
+
+    def _hamiltonian_blocks(self, q, p):
+        out = np.empty((6, len(q), self.nv, self.nv))
+        diag = np.empty((len(q), 2))
+        if not self._run("hamiltonian_blocks", q, (p,), (*out, diag)):
+            return GADynamics._hamiltonian_blocks(self, q, p)
+        self._check(q, diag)
+        return tuple(out)
+
+    def _jacobians(self, q, frame):
+        J = np.zeros((len(q), self.model.n_bodies, 6, self.nv))
+        if self._run("jacobians", q, (), (frame != "world", J)):
+            return J
+        return GADynamics._jacobians(self, q, frame)
+
+    def _jacobians_dot(self, q, v, frame):
+        J = np.zeros((len(q), self.model.n_bodies, 6, self.nv))
+        if self._run("jacobians_dot", q, (v,), (frame != "world", J)):
+            return J
+        return GADynamics._jacobians_dot(self, q, v, frame)

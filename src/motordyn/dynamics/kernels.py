@@ -43,7 +43,14 @@ Robot = namedtuple("Robot", "parent kind jq jmu joff frames motor cstart cbody s
 # ------------------------------------------------------------------ kinematics, columns
 @njit(inline="always", **JIT)
 def kinematics(q, Em, rb):
-    """World lines ``L`` (n_cols, 6), first moments ``h`` (nb, 3), inertias about the origin ``Io``.
+    """World lines ``L`` (n_cols, 6), first moments ``h`` (nb, 3), inertias about the origin ``Io``."""
+    _, L, h, Io = body_kinematics(q, Em, rb)
+    return L, h, Io
+
+
+@njit(inline="always", **JIT)
+def body_kinematics(q, Em, rb):
+    """Body motors ``oD`` (nb, 8) and the :func:`kinematics` ``L``, ``h``, ``Io``.
 
     ``oD_i = oD_λ(i) E_i`` (Eq. 7); ``L_c = oD_i L_c(0) oD̃_i`` for body ``i``'s columns (Eq. 17).
     """
@@ -68,7 +75,7 @@ def kinematics(q, Em, rb):
         for c in range(c0, rb.cstart[i + 1]):
             moved_line(R, t, rb.screws[c], L[c])
         moved_inertia(rb.mass[i], rb.com[i], rb.Ic[i], R, t, h[i], Io[i])
-    return L, h, Io
+    return D, L, h, Io
 
 
 @njit(inline="always", **JIT)
@@ -150,29 +157,37 @@ def momenta_sums(rb, h, Io, s):
 
 # ------------------------------------------------------------------ terms, one state
 @njit(inline="always", **JIT)
-def rnea_from(L, h, Io, vc, ac, rb, tau):
-    """``τ_c = L_c · Σ_{k ⪰ j} (N_k(ṡ_k - Gr) + {s_k, N_k s_k})``, reduced by G (Eqs. 44-55)."""
+def ne_state(L, h, Io, vc, ac, base, rb):
+    """Twists ``s``, rates ``ṡ`` (``ṡ = base`` at the root), momenta ``P = N s`` and the subtree
+    sums ``F`` of ``f = N ṡ + {s, P}`` (Eqs. 44-49), each (nb, 6)."""
     nb = rb.parent.shape[0]
     s = twists(vc, rb, L)
-    sd, f, P, br = np.empty((nb, 6)), np.empty((nb, 6)), np.empty(6), np.empty(6)
+    sd, f, P, u, br = np.empty((nb, 6)), np.empty((nb, 6)), np.empty((nb, 6)), np.empty(6), np.empty(6)
     for i in range(nb):
         p = rb.parent[i]
         for k in range(6):
-            sd[i, k] = sd[p, k] if p >= 0 else -rb.Gr[k]
-            P[k] = 0.0
+            sd[i, k] = sd[p, k] if p >= 0 else base[k]
+            u[k] = 0.0
         for c in range(rb.cstart[i], rb.cstart[i + 1]):
             for k in range(6):
                 sd[i, k] += ac[c] * L[c, k]
-                P[k] += vc[c] * L[c, k]
-        bracket(s[i], P, br)                            # Eq. 48: Σ_c v_c L̇_c = [s_j, Σ_c v_c L_c]
+                u[k] += vc[c] * L[c, k]
+        bracket(s[i], u, br)                            # Eq. 48: Σ_c v_c L̇_c = [s_j, Σ_c v_c L_c]
         add_into(sd[i], br)
-        apply_N(rb.mass[i], h[i], Io[i], s[i], P)                           # Eq. 49
+        apply_N(rb.mass[i], h[i], Io[i], s[i], P[i])                        # Eq. 49
         apply_N(rb.mass[i], h[i], Io[i], sd[i], f[i])
-        cobracket_add(s[i], P, f[i])                                        # Eq. 44
+        cobracket_add(s[i], P[i], f[i])                                     # Eq. 44
     for i in range(nb - 1, -1, -1):
         p = rb.parent[i]
         if p >= 0:
             add_into(f[p], f[i])                                            # Eq. 46
+    return s, sd, P, f
+
+
+@njit(inline="always", **JIT)
+def rnea_from(L, h, Io, vc, ac, rb, tau):
+    """``τ_c = L_c · Σ_{k ⪰ j} (N_k(ṡ_k - Gr) + {s_k, N_k s_k})``, reduced by G (Eqs. 44-55)."""
+    f = ne_state(L, h, Io, vc, ac, -rb.Gr, rb)[3]
     zero(tau)
     for c in range(L.shape[0]):
         add_col(tau, c, dot6(f[rb.cbody[c]], L[c]), rb)                     # Eq. 51
@@ -371,23 +386,23 @@ def _drivers():
 
     fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward,
                mass_solve=mass_solve, hamilton=hamilton, momenta=momenta, energies=energies)
-    tag = _source_tag()
+    return compiled(fns)
+
+
+def compiled(fns, sources=("kernels.py", "kernels_algebra.py")):
+    """Serial and ``prange``-parallel compilations of the batch loops ``fns``, cached under names
+    that carry a digest of ``sources`` (files of this directory).
+
+    numba checks a cached function against its own file only; the digest makes an edit of
+    any of the kernels' source files miss the cache.
+    """
+    h = hashlib.sha1()
+    for name in sources:
+        h.update((Path(__file__).parent / name).read_bytes())
+    tag = h.hexdigest()[:12]
     return ({k: njit(cache=CACHE, **JIT)(_renamed(f, "_" + tag)) for k, f in fns.items()},
             {k: njit(parallel=True, cache=CACHE, **JIT)(_renamed(f, "_parallel_" + tag))
              for k, f in fns.items()})
-
-
-def _source_tag():
-    """A digest of the kernels' two source files.
-
-    numba checks a cached function against its own file only; the drivers carry this
-    digest in their names so that an edit of :mod:`~motordyn.dynamics.kernels_algebra`
-    also misses the cache.
-    """
-    h = hashlib.sha1()
-    for name in ("kernels.py", "kernels_algebra.py"):
-        h.update((Path(__file__).parent / name).read_bytes())
-    return h.hexdigest()[:12]
 
 
 def _renamed(f, suffix):

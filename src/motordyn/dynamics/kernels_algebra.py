@@ -255,13 +255,13 @@ def matvec6(A, x, out, transpose):
 
 
 @njit(inline="always", **JIT)
-def cholesky_solve(M, b, x):
-    """Solve ``M x = b`` by a Cholesky factor; returns ``(min, max)`` of its diagonal.
+def cholesky_factor(M, Lc):
+    """Lower Cholesky factor ``M = Lc Lcᵀ`` into ``Lc``; returns ``(min, max)`` of its diagonal.
 
     A non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
     """
     n = M.shape[0]
-    Lc = np.zeros((n, n))
+    zero2(Lc)
     dmin, dmax = np.inf, 0.0
     for j in range(n):
         d = M[j, j]
@@ -277,6 +277,13 @@ def cholesky_solve(M, b, x):
             for k in range(j):
                 acc -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = acc / d
+    return dmin, dmax
+
+
+@njit(inline="always", **JIT)
+def cholesky_subst(Lc, b, x):
+    """``x = (Lc Lcᵀ)⁻¹ b`` by forward and back substitution."""
+    n = Lc.shape[0]
     for i in range(n):
         acc = b[i]
         for k in range(i):
@@ -287,4 +294,17 @@ def cholesky_solve(M, b, x):
         for k in range(i + 1, n):
             acc -= Lc[k, i] * x[k]
         x[i] = acc / Lc[i, i]
-    return dmin, dmax
+
+
+@njit(inline="always", **JIT)
+def cholesky_solve(M, b, x):
+    """Solve ``M x = b`` by a Cholesky factor; returns ``(min, max)`` of its diagonal.
+
+    A non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
+    """
+    n = M.shape[0]
+    Lc = np.empty((n, n))
+    rng = cholesky_factor(M, Lc)
+    if rng[0] > 0.0:
+        cholesky_subst(Lc, b, x)
+    return rng

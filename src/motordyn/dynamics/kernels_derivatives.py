@@ -1,0 +1,370 @@
+"""Compiled (numba) kernels of the analytical derivatives, one state at a time.
+
+The same recursion as :mod:`motordyn.dynamics.ga_derivatives`, the readable reference, and
+the same symbols (``docs/theory.md`` §11): for every column ``k`` with body ``j = body(k)``,
+parent twist and rate ``s_p``, ``ṡ_p`` and ``e_k = [s_p, L_k]``, one sweep over the subtree of
+``j`` computes
+
+- ``r_ki = N_i ([ṡ_p, L_k] + [e_k, s_i - s_p]) + {e_k, P_i} + {s_i, N_i e_k}`` (position) and
+- ``N_i ([s_j, L_k] + [L_k, s_i - s_p]) + {L_k, P_i} + {s_i, N_i L_k}`` (velocity),
+
+their subtree sums ``R_k`` (backward pass), then ``∂τ_c/∂q_k = L_c · R_k,body(c)`` plus, where
+``body(c) ≺ j``, ``F_j · [L_c, L_k]``: ``O(n²)`` per state, ``(nb, 6)`` scratch.  Column
+matrices are reduced by the coupling at the end (``Gᵀ X G``).  The drivers take the
+:class:`~motordyn.dynamics.kernels.Robot` tuple and come serial and ``prange``-parallel, as
+those of :mod:`motordyn.dynamics.kernels`; every kernel is tested equal to the reference to
+1e-12 relative (``tests/test_kernels_derivatives.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, compiled, kinematics,
+                                       mass_from, momenta_sums, ne_state, reduce_mat, rnea_from,
+                                       twists)
+from motordyn.dynamics.kernels_algebra import (JIT, apply_N, bracket, cholesky_factor, cholesky_subst,
+                                               cobracket_add, dot6, gp, rotation_translation,
+                                               zero2)
+
+
+# ------------------------------------------------------------------ ∂τ/∂q, ∂τ/∂v in columns
+@njit(inline="always", **JIT)
+def subtree(rb, j, inside):
+    """``inside[i] = j ⪯ i`` for ``i ≥ j`` (parents precede their children); entries below ``j`` are left."""
+    for i in range(j, rb.parent.shape[0]):
+        inside[i] = i == j or (rb.parent[i] >= j and inside[rb.parent[i]])
+
+
+@njit(inline="always", **JIT)
+def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
+    """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
+
+    ``ga_derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
+    :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.
+    """
+    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
+    Rq, Rv = np.empty((nb, 6)), np.empty((nb, 6))
+    inside = np.empty(nb, dtype=np.bool_)
+    sp, ap, e, apL, sL = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    rel, x, t = np.empty(6), np.empty(6), np.empty(6)
+    for k in range(nc):
+        j = rb.cbody[k]
+        p = rb.parent[j]
+        Lk = L[k]
+        for m in range(6):                                  # parent of body(k): 0 and base at the root
+            sp[m] = s[p, m] if p >= 0 else 0.0
+            ap[m] = sd[p, m] if p >= 0 else base[m]
+        bracket(sp, Lk, e)                                  # e_k = [s_p, L_k]
+        bracket(ap, Lk, apL)                                # [ṡ_p, L_k]
+        bracket(s[j], Lk, sL)                               # [s_body(k), L_k]
+        subtree(rb, j, inside)
+        for i in range(j, nb):                              # the subtree of j
+            if not inside[i]:
+                continue
+            m_, h_, I_ = rb.mass[i], h[i], Io[i]
+            for m in range(6):
+                rel[m] = s[i, m] - sp[m]                    # s_i - s_p
+            bracket(e, rel, t)                              # ed = [ṡ_p, L_k] + [e_k, s_i - s_p]
+            for m in range(6):
+                t[m] += apL[m]
+            apply_N(m_, h_, I_, t, Rq[i])                   # N_i ed
+            cobracket_add(e, P[i], Rq[i])                   # + {e_k, P_i}
+            apply_N(m_, h_, I_, e, x)
+            cobracket_add(s[i], x, Rq[i])                   # + {s_i, N_i e_k}
+            if with_v:
+                bracket(Lk, rel, t)                         # ∂ṡ_i/∂v_k = [s_body(k), L_k] + [L_k, s_i - s_p]
+                for m in range(6):
+                    t[m] += sL[m]
+                apply_N(m_, h_, I_, t, Rv[i])
+                cobracket_add(Lk, P[i], Rv[i])              # + {L_k, P_i}
+                apply_N(m_, h_, I_, Lk, x)
+                cobracket_add(s[i], x, Rv[i])               # + {s_i, N_i L_k}
+        for i in range(nb - 1, j, -1):                      # R_k: subtree sums (backward pass)
+            if inside[i]:
+                for m in range(6):
+                    Rq[rb.parent[i], m] += Rq[i, m]
+                    if with_v:
+                        Rv[rb.parent[i], m] += Rv[i, m]
+        for c in range(rb.cstart[j], nc):                   # body(c) ⪰ j: L_c · R_k,body(c)
+            b = rb.cbody[c]
+            if inside[b]:
+                Xq[c, k] = dot6(L[c], Rq[b])
+                if with_v:
+                    Xv[c, k] = dot6(L[c], Rv[b])
+        a = p
+        while a >= 0:                                       # body(c) ≺ j: L_c · R_k,j + F_j · [L_c, L_k]
+            for c in range(rb.cstart[a], rb.cstart[a + 1]):
+                bracket(L[c], Lk, t)
+                Xq[c, k] = dot6(L[c], Rq[j]) + dot6(F[j], t)
+                if with_v:
+                    Xv[c, k] = dot6(L[c], Rv[j])
+            a = rb.parent[a]
+
+
+@njit(inline="always", **JIT)
+def dtau_state(L, h, Io, vc, ac, base, rb, dq, dv, with_v):
+    """``∂τ/∂q`` (and ``∂τ/∂v``) at ``(q, v, a)`` in joint space: ``Gᵀ X G``."""
+    s, sd, P, F = ne_state(L, h, Io, vc, ac, base, rb)
+    Xq, Xv = col_matrix(dq, rb), col_matrix(dv, rb)
+    dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v)
+    reduce_mat(Xq, rb, dq)
+    if with_v:
+        reduce_mat(Xv, rb, dv)
+
+
+@njit(**JIT)
+def rnea_derivatives1(q, Em, v, a, rb, dq, dv):
+    """``∂τ/∂q``, ``∂τ/∂v`` (``GADerivatives._rnea_derivatives``)."""
+    L, h, Io = kinematics(q, Em, rb)
+    dtau_state(L, h, Io, columns(v, rb), columns(a, rb), -rb.Gr, rb, dq, dv, True)
+
+
+@njit(**JIT)
+def gravity_derivative1(q, Em, rb, dg):
+    """``∂g/∂q``: ``∂τ/∂q`` at ``v = a = 0`` (``GADerivatives._gravity_derivative``)."""
+    L, h, Io = kinematics(q, Em, rb)
+    z = np.zeros(L.shape[0])
+    dtau_state(L, h, Io, z, z, -rb.Gr, rb, dg, dg, False)
+
+
+# ------------------------------------------------------------------ solves with M
+@njit(inline="always", **JIT)
+def minus_solve(Lc, X, out):
+    """``out = -(Lc Lcᵀ)⁻¹ X`` column by column (``out`` may be ``X``)."""
+    n = X.shape[0]
+    b, x = np.empty(n), np.empty(n)
+    for k in range(n):
+        for i in range(n):
+            b[i] = -X[i, k]
+        cholesky_subst(Lc, b, x)
+        for i in range(n):
+            out[i, k] = x[i]
+
+
+@njit(inline="always", **JIT)
+def inverse(Lc, Minv):
+    """``M⁻¹ = (Lc Lcᵀ)⁻¹``, symmetric by construction (upper triangle mirrored)."""
+    n = Lc.shape[0]
+    b, x = np.zeros(n), np.empty(n)
+    for k in range(n):
+        b[k] = 1.0
+        cholesky_subst(Lc, b, x)
+        b[k] = 0.0
+        for i in range(k, n):
+            Minv[i, k] = Minv[k, i] = x[i]
+
+
+@njit(**JIT)
+def forward_derivatives1(q, Em, v, tau, rb, dq, dv, Minv):
+    """``∂q̈/∂(q, v) = -M⁻¹ ∂τ/∂(q, v)`` at ``a = q̈`` and ``M⁻¹`` (``Dynamics._forward_derivatives``).
+
+    ``q̈`` by the forward kernel's Cholesky solve; returns the factor's diagonal range (the
+    caller refuses a bad ``M`` by the rule of :mod:`motordyn.dynamics.solve`).
+    """
+    n = tau.shape[0]
+    L, h, Io = kinematics(q, Em, rb)
+    bias, M, Lc, qdd = np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    vc = columns(v, rb)
+    rnea_from(L, h, Io, vc, np.zeros(L.shape[0]), rb, bias)
+    mass_from(L, h, Io, rb, M)
+    rng = cholesky_factor(M, Lc)
+    if not rng[0] > 0.0:
+        return rng
+    cholesky_subst(Lc, tau - bias, qdd)
+    dtau_state(L, h, Io, vc, columns(qdd, rb), -rb.Gr, rb, dq, dv, True)
+    minus_solve(Lc, dq, dq)
+    minus_solve(Lc, dv, dv)
+    inverse(Lc, Minv)
+    return rng
+
+
+# ------------------------------------------------------------------ Hamiltonian blocks
+@njit(inline="always", **JIT)
+def pair_derivatives(mc, hc, Ioc, Pc, L, w, e, coadjoint, rb, X):
+    """``GADerivatives._pair_derivatives``: ``∂/∂q_k`` of ``Pc_body(c) · [w_c, L_c]``, columns, zeroed before.
+
+    ``body(c) ⪰ body(k)``: ``(N^c_c Z_c) · e_k + Pc_c · [e_k, L_c]``; ``body(c) ≺ body(k)``:
+    ``(N^c_k e_k) · Z_c - Pc_k · [L_k, Z_c]``, with ``Z_c = [w_c, L_c]`` (``N^c`` is symmetric).
+    ``w``, ``e`` are (n_cols, 6).  Without ``coadjoint`` the last term is left out: with ``e = L``
+    this is ``∂(Cᵀv)/∂v`` at fixed ``q`` (``rho_v`` of ``_hamiltonian_blocks``).
+    """
+    nb, nc = rb.parent.shape[0], L.shape[0]
+    Z, NZ, Ne, t = np.empty((nc, 6)), np.empty((nc, 6)), np.empty((nc, 6)), np.empty(6)
+    inside = np.empty(nb, dtype=np.bool_)
+    for c in range(nc):
+        b = rb.cbody[c]
+        bracket(w[c], L[c], Z[c])
+        apply_N(mc[b], hc[b], Ioc[b], Z[c], NZ[c])
+        apply_N(mc[b], hc[b], Ioc[b], e[c], Ne[c])
+    for k in range(nc):
+        j = rb.cbody[k]
+        subtree(rb, j, inside)
+        for c in range(rb.cstart[j], nc):                        # body(k) ⪯ body(c)
+            b = rb.cbody[c]
+            if inside[b]:
+                bracket(e[k], L[c], t)
+                X[c, k] = dot6(NZ[c], e[k]) + dot6(Pc[b], t)
+        a = rb.parent[j]
+        while a >= 0:                                            # body(c) ≺ body(k)
+            for c in range(rb.cstart[a], rb.cstart[a + 1]):
+                X[c, k] = dot6(Ne[k], Z[c])
+                if coadjoint:
+                    bracket(L[k], Z[c], t)
+                    X[c, k] -= dot6(Pc[j], t)
+            a = rb.parent[a]
+
+
+@njit(**JIT)
+def hamiltonian_blocks1(q, Em, p, rb, Minv, K, dg, kin, rho, rho_v):
+    """``M⁻¹``, ``K``, ``∂g/∂q``, ``∂κ/∂q``, ``∂ρ/∂q``, ``∂ρ/∂v`` at ``v = M⁻¹ p``
+    (``GADerivatives._hamiltonian_blocks``); returns the Cholesky diagonal range."""
+    n, nc = p.shape[0], rb.cbody.shape[0]
+    L, h, Io = kinematics(q, Em, rb)
+    M, Lc, v = np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    mc, hc, Ioc = mass_from(L, h, Io, rb, M)
+    rng = cholesky_factor(M, Lc)
+    if not rng[0] > 0.0:
+        return rng
+    cholesky_subst(Lc, p, v)
+    inverse(Lc, Minv)
+    z, vc = np.zeros(nc), columns(v, rb)
+    dtau_state(L, h, Io, z, vc, np.zeros(6), rb, K, K, False)      # K = ∂(M u)/∂q at u = v
+    dtau_state(L, h, Io, z, z, -rb.Gr, rb, dg, dg, False)          # ∂g/∂q
+    s = twists(vc, rb, L)
+    _, Pc = momenta_sums(rb, h, Io, s)
+    w_up, w, e = np.zeros((nc, 6)), np.empty((nc, 6)), np.empty((nc, 6))
+    for c in range(nc):
+        j = rb.cbody[c]
+        if rb.parent[j] >= 0:
+            w_up[c] = s[rb.parent[j]]                                # s_λ(body(c))
+        w[c] = s[j]
+        bracket(w_up[c], L[c], e[c])                                 # e_c = [s_λ, L_c]
+    X = col_matrix(kin, rb)
+    pair_derivatives(mc, hc, Ioc, Pc, L, w_up, e, True, rb, X)       # ∂κ/∂q at fixed v
+    reduce_mat(X, rb, kin)
+    X = col_matrix(rho, rb)
+    pair_derivatives(mc, hc, Ioc, Pc, L, w, e, True, rb, X)          # ∂(Cᵀv)/∂q at fixed v
+    reduce_mat(X, rb, rho)
+    X = col_matrix(rho_v, rb)
+    pair_derivatives(mc, hc, Ioc, Pc, L, w, L, False, rb, X)         # ∂(Cᵀv)/∂v at fixed q
+    reduce_mat(X, rb, rho_v)
+    return rng
+
+
+# ------------------------------------------------------------------ Jacobians
+@njit(inline="always", **JIT)
+def origins(D, rb):
+    """World positions of the body frames' origins, ``translation(oD_i F_i)``, (nb, 3)."""
+    nb = D.shape[0]
+    t, X, R = np.empty((nb, 3)), np.empty(8), np.empty((3, 3))
+    for i in range(nb):
+        gp(D[i], rb.frames[i], X)
+        rotation_translation(X, R, t[i])
+    return t
+
+
+@njit(inline="always", **JIT)
+def add_column(J, i, c, x, rb):
+    """``J_i[:, gi_c] += gm_c x`` (the coupling ``J G``)."""
+    for m in range(6):
+        J[i, m, rb.gi[c]] += rb.gm[c] * x[m]
+
+
+@njit(**JIT)
+def jacobians1(q, Em, rb, local, J):
+    """Columns ``L_c`` of every body ``i ⪰ body(c)``, reduced by G; ``local``: the linear part at
+    the body origin ``t_i``, ``v_o + ω × t_i`` (``GADerivatives._frame_jacobians``)."""
+    D, L, _, _ = body_kinematics(q, Em, rb)
+    zero_jacobian(J)
+    t = origins(D, rb)
+    x, inside = np.empty(6), np.empty(rb.parent.shape[0], dtype=np.bool_)
+    for c in range(L.shape[0]):
+        subtree(rb, rb.cbody[c], inside)
+        for i in range(rb.cbody[c], rb.parent.shape[0]):
+            if inside[i]:
+                line_at(L[c], t[i], local, x)
+                add_column(J, i, c, x, rb)
+
+
+@njit(inline="always", **JIT)
+def line_at(Lc, t, local, x):
+    """``x = L`` (world) or ``[ω; v + ω × t]`` (``_shift``)."""
+    for m in range(6):
+        x[m] = Lc[m]
+    if local:
+        x[3] += Lc[1] * t[2] - Lc[2] * t[1]
+        x[4] += Lc[2] * t[0] - Lc[0] * t[2]
+        x[5] += Lc[0] * t[1] - Lc[1] * t[0]
+
+
+@njit(inline="always", **JIT)
+def zero_jacobian(J):
+    for i in range(J.shape[0]):
+        zero2(J[i])
+
+
+@njit(**JIT)
+def jacobians_dot1(q, Em, v, rb, local, J):
+    """``J̇_i``: world columns ``L̇_c = [s_body(c), L_c]``; ``local`` adds the origin's motion,
+    ``[ω̇; v̇_o + ω̇ × t_i + ω × ṫ_i]`` with ``ṫ_i = v_i + ω_i × t_i`` (``GADerivatives._jacobians_dot``)."""
+    D, L, _, _ = body_kinematics(q, Em, rb)
+    zero_jacobian(J)
+    nb = rb.parent.shape[0]
+    s = twists(columns(v, rb), rb, L)
+    t = origins(D, rb)
+    td = np.empty((nb, 3))
+    for i in range(nb):                                   # ṫ_i = v_i + ω_i × t_i
+        td[i, 0] = s[i, 3] + s[i, 1] * t[i, 2] - s[i, 2] * t[i, 1]
+        td[i, 1] = s[i, 4] + s[i, 2] * t[i, 0] - s[i, 0] * t[i, 2]
+        td[i, 2] = s[i, 5] + s[i, 0] * t[i, 1] - s[i, 1] * t[i, 0]
+    Ld, x, inside = np.empty(6), np.empty(6), np.empty(nb, dtype=np.bool_)
+    for c in range(L.shape[0]):
+        bracket(s[rb.cbody[c]], L[c], Ld)
+        subtree(rb, rb.cbody[c], inside)
+        for i in range(rb.cbody[c], nb):
+            if inside[i]:
+                line_at(Ld, t[i], local, x)
+                if local:                                 # + ω_c × ṫ_i
+                    x[3] += L[c, 1] * td[i, 2] - L[c, 2] * td[i, 1]
+                    x[4] += L[c, 2] * td[i, 0] - L[c, 0] * td[i, 2]
+                    x[5] += L[c, 0] * td[i, 1] - L[c, 1] * td[i, 0]
+                add_column(J, i, c, x, rb)
+
+
+# ------------------------------------------------------------------ batch drivers
+def _drivers():
+    """Serial and parallel batch loops over the one-state kernels."""
+    def rnea_derivatives(Q, Em, V, A, rb, dq, dv):
+        for b in prange(Q.shape[0]):
+            rnea_derivatives1(Q[b], Em[b], V[b], A[b], rb, dq[b], dv[b])
+
+    def gravity_derivative(Q, Em, rb, dg):
+        for b in prange(Q.shape[0]):
+            gravity_derivative1(Q[b], Em[b], rb, dg[b])
+
+    def forward_derivatives(Q, Em, V, Tau, rb, dq, dv, Minv, diag):
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = forward_derivatives1(Q[b], Em[b], V[b], Tau[b], rb, dq[b], dv[b], Minv[b])
+
+    def hamiltonian_blocks(Q, Em, P, rb, Minv, K, dg, kin, rho, rho_v, diag):
+        for b in prange(Q.shape[0]):
+            diag[b, 0], diag[b, 1] = hamiltonian_blocks1(Q[b], Em[b], P[b], rb, Minv[b], K[b], dg[b],
+                                                         kin[b], rho[b], rho_v[b])
+
+    def jacobians(Q, Em, rb, local, J):
+        for b in prange(Q.shape[0]):
+            jacobians1(Q[b], Em[b], rb, local, J[b])
+
+    def jacobians_dot(Q, Em, V, rb, local, J):
+        for b in prange(Q.shape[0]):
+            jacobians_dot1(Q[b], Em[b], V[b], rb, local, J[b])
+
+    fns = dict(rnea_derivatives=rnea_derivatives, gravity_derivative=gravity_derivative,
+               forward_derivatives=forward_derivatives, hamiltonian_blocks=hamiltonian_blocks,
+               jacobians=jacobians, jacobians_dot=jacobians_dot)
+    return compiled(fns, ("kernels.py", "kernels_algebra.py", "kernels_derivatives.py"))
+
+
+SERIAL, PARALLEL = _drivers()
