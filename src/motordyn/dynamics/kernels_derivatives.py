@@ -1,15 +1,16 @@
 """Compiled (numba) kernels of the analytical derivatives, one state at a time.
 
 The same recursion as :mod:`motordyn.dynamics.ga_derivatives`, the readable reference, and
-the same symbols (``docs/theory.md`` §11): for every column ``k`` with body ``j = body(k)``,
-parent twist and rate ``s_p``, ``ṡ_p`` and ``e_k = [s_p, L_k]``, one sweep over the subtree of
-``j`` computes
+the same symbols (``docs/theory.md`` §11).  For every column ``k`` with body ``j = body(k)``,
+parent twist and rate ``s_p``, ``ṡ_p`` and ``e_k = [s_p, L_k]``, the reference sums
 
 - ``r_ki = N_i ([ṡ_p, L_k] + [e_k, s_i - s_p]) + {e_k, P_i} + {s_i, N_i e_k}`` (position) and
-- ``N_i ([s_j, L_k] + [L_k, s_i - s_p]) + {L_k, P_i} + {s_i, N_i L_k}`` (velocity),
+- ``N_i ([s_j, L_k] + [L_k, s_i - s_p]) + {L_k, P_i} + {s_i, N_i L_k}`` (velocity)
 
-their subtree sums ``R_k`` (backward pass), then ``∂τ_c/∂q_k = L_c · R_k,body(c)`` plus, where
-``body(c) ≺ j``, ``F_j · [L_c, L_k]``: ``O(n²)`` per state, ``(nb, 6)`` scratch.  Column
+over subtrees (``R_k``), and ``∂τ_c/∂q_k = L_c · R_k,body(c)`` plus, where ``body(c) ≺ j``,
+``F_j · [L_c, L_k]``.  Here ``r_ki`` is linear in two vectors constant over the subtree, so
+``R_k`` comes from composite 6x6 maps ``N^c``, ``B^c`` built once per state
+(:func:`dtau_from`): ``O(n)`` 6x6 work and ``O(n²)`` dot products per state.  Column
 matrices are reduced by the coupling at the end (``Gᵀ X G``).  The drivers take the
 :class:`~motordyn.dynamics.kernels.Robot` tuple and come serial and ``prange``-parallel, as
 those of :mod:`motordyn.dynamics.kernels`; every kernel is tested equal to the reference to
@@ -21,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, compiled, kinematics,
-                                       mass_from, momenta_sums, ne_state, reduce_mat, rnea_from,
-                                       twists)
-from motordyn.dynamics.kernels_algebra import (JIT, apply_N, bracket, cholesky_factor, cholesky_subst,
-                                               cobracket_add, dot6, gp, rotation_translation,
-                                               zero2)
+from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, compiled, composite,
+                                       gyroscopic, kinematics, mass_from, momenta_sums, ne_state,
+                                       reduce_mat, rnea_from, twists)
+from motordyn.dynamics.kernels_algebra import (JIT, add_into, add_into2, apply_N, bracket,
+                                               cholesky_factor, cholesky_subst, dot6, gp,
+                                               inertia_matrix, matvec6, rotation_translation, zero2)
 
 
 # ------------------------------------------------------------------ ∂τ/∂q, ∂τ/∂v in columns
@@ -42,13 +43,38 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
 
     ``ga_derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
-    :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.
+    :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.  The subtree
+    sums of ``r_ki`` are re-associated: with ``B_i x = N_i [x, s_i] + {x, P_i} + {s_i, N_i x}``
+    (:func:`~motordyn.dynamics.kernels.gyroscopic`), ``s_i - s_p`` splits off ``-s_p`` and
+
+      ``r_ki = N_i y_k + B_i e_k``,  ``y_k = [ṡ_p, L_k] + [s_p, e_k]``,
+
+    constant ``y_k``, ``e_k`` over the subtree, so ``R_k,b = N^c_b y_k + B^c_b e_k`` from the
+    composites ``N^c``, ``B^c``; the velocity terms are the same with ``(y, e) → ([s_j, L_k] + e_k, L_k)``.
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    Rq, Rv = np.empty((nb, 6)), np.empty((nb, 6))
+    mc, hc, Ioc = composite(rb, h, Io)
+    Bc = np.zeros((nb, 6, 6))
+    moving = False
+    for i in range(nb):
+        for m in range(6):
+            moving = moving or s[i, m] != 0.0
+    if moving:                                              # B = 0 at rest
+        N = np.empty((6, 6))
+        for i in range(nb):
+            inertia_matrix(rb.mass[i], h[i], Io[i], N)
+            gyroscopic(rb.mass[i], h[i], Io[i], N, s[i], P[i], 1.0, Bc[i])
+        for i in range(nb - 1, -1, -1):
+            if rb.parent[i] >= 0:
+                add_into2(Bc[rb.parent[i]], Bc[i])
+    NL, BL = np.empty((nc, 6)), np.empty((nc, 6))             # N^c_b L_c, B^cᵀ_b L_c, b = body(c)
+    for c in range(nc):
+        b = rb.cbody[c]
+        apply_N(mc[b], hc[b], Ioc[b], L[c], NL[c])
+        matvec6(Bc[b], L[c], BL[c], True)
     inside = np.empty(nb, dtype=np.bool_)
-    sp, ap, e, apL, sL = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-    rel, x, t = np.empty(6), np.empty(6), np.empty(6)
+    sp, ap, e, y, yv, t = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    Rq, Rv = np.empty(6), np.empty(6)
     for k in range(nc):
         j = rb.cbody[k]
         p = rb.parent[j]
@@ -57,49 +83,33 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
             sp[m] = s[p, m] if p >= 0 else 0.0
             ap[m] = sd[p, m] if p >= 0 else base[m]
         bracket(sp, Lk, e)                                  # e_k = [s_p, L_k]
-        bracket(ap, Lk, apL)                                # [ṡ_p, L_k]
-        bracket(s[j], Lk, sL)                               # [s_body(k), L_k]
+        bracket(ap, Lk, y)                                  # y_k = [ṡ_p, L_k] + [s_p, e_k]
+        bracket(sp, e, t)
+        add_into(y, t)
+        bracket(s[j], Lk, yv)                               # [s_body(k), L_k] + e_k
+        add_into(yv, e)
         subtree(rb, j, inside)
-        for i in range(j, nb):                              # the subtree of j
-            if not inside[i]:
-                continue
-            m_, h_, I_ = rb.mass[i], h[i], Io[i]
-            for m in range(6):
-                rel[m] = s[i, m] - sp[m]                    # s_i - s_p
-            bracket(e, rel, t)                              # ed = [ṡ_p, L_k] + [e_k, s_i - s_p]
-            for m in range(6):
-                t[m] += apL[m]
-            apply_N(m_, h_, I_, t, Rq[i])                   # N_i ed
-            cobracket_add(e, P[i], Rq[i])                   # + {e_k, P_i}
-            apply_N(m_, h_, I_, e, x)
-            cobracket_add(s[i], x, Rq[i])                   # + {s_i, N_i e_k}
-            if with_v:
-                bracket(Lk, rel, t)                         # ∂ṡ_i/∂v_k = [s_body(k), L_k] + [L_k, s_i - s_p]
-                for m in range(6):
-                    t[m] += sL[m]
-                apply_N(m_, h_, I_, t, Rv[i])
-                cobracket_add(Lk, P[i], Rv[i])              # + {L_k, P_i}
-                apply_N(m_, h_, I_, Lk, x)
-                cobracket_add(s[i], x, Rv[i])               # + {s_i, N_i L_k}
-        for i in range(nb - 1, j, -1):                      # R_k: subtree sums (backward pass)
-            if inside[i]:
-                for m in range(6):
-                    Rq[rb.parent[i], m] += Rq[i, m]
-                    if with_v:
-                        Rv[rb.parent[i], m] += Rv[i, m]
         for c in range(rb.cstart[j], nc):                   # body(c) ⪰ j: L_c · R_k,body(c)
-            b = rb.cbody[c]
-            if inside[b]:
-                Xq[c, k] = dot6(L[c], Rq[b])
+            if inside[rb.cbody[c]]:
+                Xq[c, k] = dot6(NL[c], y) + dot6(BL[c], e)
                 if with_v:
-                    Xv[c, k] = dot6(L[c], Rv[b])
+                    Xv[c, k] = dot6(NL[c], yv) + dot6(BL[c], Lk)
+        if p < 0:
+            continue
+        apply_N(mc[j], hc[j], Ioc[j], y, Rq)                # R_k,j = N^c_j y_k + B^c_j e_k
+        matvec6(Bc[j], e, t, False)
+        add_into(Rq, t)
+        if with_v:
+            apply_N(mc[j], hc[j], Ioc[j], yv, Rv)
+            matvec6(Bc[j], Lk, t, False)
+            add_into(Rv, t)
         a = p
         while a >= 0:                                       # body(c) ≺ j: L_c · R_k,j + F_j · [L_c, L_k]
             for c in range(rb.cstart[a], rb.cstart[a + 1]):
                 bracket(L[c], Lk, t)
-                Xq[c, k] = dot6(L[c], Rq[j]) + dot6(F[j], t)
+                Xq[c, k] = dot6(L[c], Rq) + dot6(F[j], t)
                 if with_v:
-                    Xv[c, k] = dot6(L[c], Rv[j])
+                    Xv[c, k] = dot6(L[c], Rv)
             a = rb.parent[a]
 
 
