@@ -223,22 +223,6 @@ def mass1(q, Em, rb, M):
     mass_from(L, h, Io, rb, M)
 
 
-@njit(inline="always", **JIT)
-def gyroscopic(m, h, Io, N, s, P, scale, B):
-    """``B = scale ({s, N ·} - N [s, ·] + {·, P})``, 6x6, column by column (``N`` the inertia matrix, ``P = N s``)."""
-    e, x, y, u = np.zeros(6), np.empty(6), np.empty(6), np.empty(6)
-    for c in range(6):                         # column c, applied to the unit vector e_c
-        zero(e)
-        e[c] = 1.0
-        zero(x)
-        cobracket_add(s, N[:, c], x)                           # {s, N e}
-        bracket(s, e, u)
-        apply_N(m, h, Io, u, y)                                # N [s, e]
-        cobracket_add(e, P, x)                                 # {e, N s}
-        for r in range(6):
-            B[r, c] = scale * (x[r] - y[r])
-
-
 @njit(**JIT)
 def coriolis1(q, Em, v, rb, C):
     """Christoffel-consistent ``C``: ``C_ab = L_a · (N^c_k L̇_b + B^c_k L_b)``, ``k`` the outer body.
@@ -250,11 +234,20 @@ def coriolis1(q, Em, v, rb, C):
     L, h, Io = kinematics(q, Em, rb)
     s = twists(columns(v, rb), rb, L)
     Nc, Bc = np.empty((nb, 6, 6)), np.empty((nb, 6, 6))
-    x, y, P = np.empty(6), np.empty(6), np.empty(6)
+    e, x, y, u, P = np.zeros(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
     for k in range(nb):
         inertia_matrix(rb.mass[k], h[k], Io[k], Nc[k])
         apply_N(rb.mass[k], h[k], Io[k], s[k], P)
-        gyroscopic(rb.mass[k], h[k], Io[k], Nc[k], s[k], P, 0.5, Bc[k])
+        for c in range(6):                     # column c of B_k, applied to the unit vector e_c
+            zero(e)
+            e[c] = 1.0
+            zero(x)
+            cobracket_add(s[k], Nc[k, :, c], x)                 # {s, N e}
+            bracket(s[k], e, u)
+            apply_N(rb.mass[k], h[k], Io[k], u, y)             # N [s, e]
+            cobracket_add(e, P, x)                             # {e, N s}
+            for r in range(6):
+                Bc[k, r, c] = 0.5 * (x[r] - y[r])
     for i in range(nb - 1, -1, -1):
         p = rb.parent[i]
         if p >= 0:

@@ -23,11 +23,11 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, compiled, composite,
-                                       gyroscopic, kinematics, mass_from, momenta_sums, ne_state,
+                                       kinematics, mass_from, momenta_sums, ne_state,
                                        reduce_mat, rnea_from, twists)
 from motordyn.dynamics.kernels_algebra import (JIT, add_into, add_into2, apply_N, bracket,
                                                cholesky_factor, cholesky_subst, dot6, gp,
-                                               inertia_matrix, matvec6, rotation_translation, zero2)
+                                               rotation_translation, zero2)
 
 
 # ------------------------------------------------------------------ ∂τ/∂q, ∂τ/∂v in columns
@@ -39,13 +39,55 @@ def subtree(rb, j, inside):
 
 
 @njit(inline="always", **JIT)
+def gyroscopic_block(h, Io, s, P, Bw):
+    """``Bw`` of ``B x = N [x, s] + {x, P} + {s, N x} = [Bw x_ω; -2 f × x_ω]`` (``P = (τ, f) = N s``).
+
+    Expanding the blocks of ``N = [[I_o, [h]×], [-[h]×, m]]`` and of the brackets,
+    ``Bw = [ω]× I_o - I_o [ω]× - (h uᵀ + u hᵀ) + 2 (u · h) 1 - [τ]×`` for ``s = (ω, u)``
+    (the linear columns of ``B`` vanish since ``f = m u + ω × h``).
+    """
+    w0, w1, w2, u0, u1, u2 = s[0], s[1], s[2], s[3], s[4], s[5]
+    uh = 2.0 * (u0 * h[0] + u1 * h[1] + u2 * h[2])
+    for c in range(3):                                      # ([ω]× I_o)[:, c] = ω × I_o[:, c]
+        a0, a1, a2 = Io[0, c], Io[1, c], Io[2, c]
+        Bw[0, c] = w1 * a2 - w2 * a1
+        Bw[1, c] = w2 * a0 - w0 * a2
+        Bw[2, c] = w0 * a1 - w1 * a0
+    for r in range(3):                                      # - (I_o [ω]×)[r, :] = (ω × I_o[r, :])... as rows
+        a0, a1, a2 = Io[r, 0], Io[r, 1], Io[r, 2]
+        Bw[r, 0] -= a1 * w2 - a2 * w1
+        Bw[r, 1] -= a2 * w0 - a0 * w2
+        Bw[r, 2] -= a0 * w1 - a1 * w0
+    for r in range(3):
+        for c in range(3):
+            Bw[r, c] -= h[r] * s[3 + c] + s[3 + r] * h[c]
+        Bw[r, r] += uh
+    Bw[0, 1] += P[2]                                        # - [τ]×
+    Bw[0, 2] -= P[1]
+    Bw[1, 0] -= P[2]
+    Bw[1, 2] += P[0]
+    Bw[2, 0] += P[1]
+    Bw[2, 1] -= P[0]
+
+
+@njit(inline="always", **JIT)
+def add_B(Bw, f, x, out):
+    """``out += B x = [Bw x_ω; -2 f × x_ω]`` (:func:`gyroscopic_block`)."""
+    for r in range(3):
+        out[r] += Bw[r, 0] * x[0] + Bw[r, 1] * x[1] + Bw[r, 2] * x[2]
+    out[3] -= 2.0 * (f[1] * x[2] - f[2] * x[1])
+    out[4] -= 2.0 * (f[2] * x[0] - f[0] * x[2])
+    out[5] -= 2.0 * (f[0] * x[1] - f[1] * x[0])
+
+
+@njit(inline="always", **JIT)
 def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
 
     ``ga_derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
     :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.  The subtree
     sums of ``r_ki`` are re-associated: with ``B_i x = N_i [x, s_i] + {x, P_i} + {s_i, N_i x}``
-    (:func:`~motordyn.dynamics.kernels.gyroscopic`), ``s_i - s_p`` splits off ``-s_p`` and
+    (:func:`gyroscopic_block`), ``s_i - s_p`` splits off ``-s_p`` and
 
       ``r_ki = N_i y_k + B_i e_k``,  ``y_k = [ṡ_p, L_k] + [s_p, e_k]``,
 
@@ -54,27 +96,28 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     mc, hc, Ioc = composite(rb, h, Io)
-    Bc = np.zeros((nb, 6, 6))
-    moving = False
+    Bw, fc = np.zeros((nb, 3, 3)), np.zeros((nb, 3))        # B^c = [[Bw, 0], [-2 [fc]×, 0]]
     for i in range(nb):
-        for m in range(6):
-            moving = moving or s[i, m] != 0.0
-    if moving:                                              # B = 0 at rest
-        N = np.empty((6, 6))
-        for i in range(nb):
-            inertia_matrix(rb.mass[i], h[i], Io[i], N)
-            gyroscopic(rb.mass[i], h[i], Io[i], N, s[i], P[i], 1.0, Bc[i])
-        for i in range(nb - 1, -1, -1):
-            if rb.parent[i] >= 0:
-                add_into2(Bc[rb.parent[i]], Bc[i])
-    NL, BL = np.empty((nc, 6)), np.empty((nc, 6))             # N^c_b L_c, B^cᵀ_b L_c, b = body(c)
+        gyroscopic_block(h[i], Io[i], s[i], P[i], Bw[i])
+        for m in range(3):
+            fc[i, m] = P[i, 3 + m]
+    for i in range(nb - 1, -1, -1):
+        if rb.parent[i] >= 0:
+            add_into2(Bw[rb.parent[i]], Bw[i])
+            add_into(fc[rb.parent[i]], fc[i])
+    NL, BL = np.empty((nc, 6)), np.empty((nc, 3))             # N^c_b L_c, (B^cᵀ_b L_c)_ω, b = body(c)
     for c in range(nc):
         b = rb.cbody[c]
         apply_N(mc[b], hc[b], Ioc[b], L[c], NL[c])
-        matvec6(Bc[b], L[c], BL[c], True)
+        f = fc[b]
+        for r in range(3):                                  # Bwᵀ L_ω + 2 fc × L_v
+            BL[c, r] = Bw[b, 0, r] * L[c, 0] + Bw[b, 1, r] * L[c, 1] + Bw[b, 2, r] * L[c, 2]
+        BL[c, 0] += 2.0 * (f[1] * L[c, 5] - f[2] * L[c, 4])
+        BL[c, 1] += 2.0 * (f[2] * L[c, 3] - f[0] * L[c, 5])
+        BL[c, 2] += 2.0 * (f[0] * L[c, 4] - f[1] * L[c, 3])
     inside = np.empty(nb, dtype=np.bool_)
-    sp, ap, e, y, yv, t = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-    Rq, Rv = np.empty(6), np.empty(6)
+    w = np.empty((8, 6))                                    # scratch vectors
+    sp, ap, e, y, yv, t, Rq, Rv = w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]
     for k in range(nc):
         j = rb.cbody[k]
         p = rb.parent[j]
@@ -91,18 +134,16 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
         subtree(rb, j, inside)
         for c in range(rb.cstart[j], nc):                   # body(c) ⪰ j: L_c · R_k,body(c)
             if inside[rb.cbody[c]]:
-                Xq[c, k] = dot6(NL[c], y) + dot6(BL[c], e)
+                Xq[c, k] = dot6(NL[c], y) + (BL[c, 0] * e[0] + BL[c, 1] * e[1] + BL[c, 2] * e[2])
                 if with_v:
-                    Xv[c, k] = dot6(NL[c], yv) + dot6(BL[c], Lk)
+                    Xv[c, k] = dot6(NL[c], yv) + (BL[c, 0] * Lk[0] + BL[c, 1] * Lk[1] + BL[c, 2] * Lk[2])
         if p < 0:
             continue
         apply_N(mc[j], hc[j], Ioc[j], y, Rq)                # R_k,j = N^c_j y_k + B^c_j e_k
-        matvec6(Bc[j], e, t, False)
-        add_into(Rq, t)
+        add_B(Bw[j], fc[j], e, Rq)
         if with_v:
             apply_N(mc[j], hc[j], Ioc[j], yv, Rv)
-            matvec6(Bc[j], Lk, t, False)
-            add_into(Rv, t)
+            add_B(Bw[j], fc[j], Lk, Rv)
         a = p
         while a >= 0:                                       # body(c) ≺ j: L_c · R_k,j + F_j · [L_c, L_k]
             for c in range(rb.cstart[a], rb.cstart[a + 1]):
