@@ -35,6 +35,8 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
+#: ids of the drivers that ran in this process (compiled or loaded from the cache)
+_READY = set()
 
 
 #: joint types whose motors the kernels compute; any other runs :meth:`Joint.motor` in numpy
@@ -122,7 +124,7 @@ class FastGADynamics(GADynamics):
         kernel = (drivers.PARALLEL if len(q) >= PARALLEL_BATCH else drivers.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
-        if kernel.signatures:
+        if id(kernel) in _READY:                     # not kernel.signatures: it hashes the Robot type (~30 µs)
             kernel(*args)
             return True
         try:
@@ -133,6 +135,7 @@ class FastGADynamics(GADynamics):
                           "reference recursion computes it instead (same results, slower)",
                           KernelFallbackWarning, stacklevel=4)
             return False
+        _READY.add(id(kernel))
         return True
 
     def _check(self, q, diag):
