@@ -17,6 +17,7 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.dynamics import kernels as K
 from motordyn.dynamics import kernels_aba as KA
+from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.solve import diagonal_rule, refuse
 from motordyn.dynamics.base import Dynamics
@@ -36,7 +37,8 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
-_READY = set()          # ids of the kernels that ran in this process (numba's signatures cost ~0.1 ms a call)
+#: ids of the drivers that ran in this process (compiled or loaded from the cache)
+_READY = set()
 
 
 #: joint types whose motors the kernels compute; any other runs :meth:`Joint.motor` in numpy
@@ -120,11 +122,11 @@ class FastGADynamics(GADynamics):
         """
         if name in _FAILED:
             return False
-        table = KA if name in KA.SERIAL else K
-        kernel = (table.PARALLEL if len(q) >= PARALLEL_BATCH else table.SERIAL)[name]
+        drivers = next((m for m in (K, KA, KD) if name in m.SERIAL), K)
+        kernel = (drivers.PARALLEL if len(q) >= PARALLEL_BATCH else drivers.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
-        if id(kernel) in _READY:
+        if id(kernel) in _READY:                     # not kernel.signatures: it hashes the Robot type (~30 µs)
             kernel(*args)
             return True
         try:
@@ -201,3 +203,42 @@ class FastGADynamics(GADynamics):
         nb = self.model.n_bodies
         T, V = np.empty((len(q), nb)), np.empty((len(q), nb))
         return (T, V) if self._run("energies", q, (v,), (T, V)) else GADynamics._body_energies(self, q, v)
+
+    # ------------------------------------------------------------ derivatives (kernels_derivatives.py)
+    def _rnea_derivatives(self, q, v, a):
+        dq, dv = np.empty((2, len(q), self.nv, self.nv))
+        if self._run("rnea_derivatives", q, (v, a), (dq, dv)):
+            return dq, dv
+        return GADynamics._rnea_derivatives(self, q, v, a)
+
+    def _gravity_derivative(self, q):
+        dg = np.empty((len(q), self.nv, self.nv))
+        return dg if self._run("gravity_derivative", q, (), (dg,)) else GADynamics._gravity_derivative(self, q)
+
+    def _forward_derivatives(self, q, v, tau):
+        dq, dv, Minv = np.empty((3, len(q), self.nv, self.nv))
+        diag = np.empty((len(q), 2))
+        if not self._run("forward_derivatives", q, (v, tau), (dq, dv, Minv, diag)):
+            return GADynamics._forward_derivatives(self, q, v, tau)
+        self._check(q, diag)
+        return dq, dv, Minv
+
+    def _hamiltonian_blocks(self, q, p):
+        out = np.empty((6, len(q), self.nv, self.nv))
+        diag = np.empty((len(q), 2))
+        if not self._run("hamiltonian_blocks", q, (p,), (*out, diag)):
+            return GADynamics._hamiltonian_blocks(self, q, p)
+        self._check(q, diag)
+        return tuple(out)
+
+    def _jacobians(self, q, frame):
+        J = np.zeros((len(q), self.model.n_bodies, 6, self.nv))
+        if self._run("jacobians", q, (), (frame != "world", J)):
+            return J
+        return GADynamics._jacobians(self, q, frame)
+
+    def _jacobians_dot(self, q, v, frame):
+        J = np.zeros((len(q), self.model.n_bodies, 6, self.nv))
+        if self._run("jacobians_dot", q, (v,), (frame != "world", J)):
+            return J
+        return GADynamics._jacobians_dot(self, q, v, frame)

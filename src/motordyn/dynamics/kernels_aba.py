@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import _renamed, _source_tag, columns, kinematics, twists
-from motordyn.dynamics.kernels_algebra import (CACHE, JIT, add_into, apply_N, bracket, cholesky_solve,
+from motordyn.dynamics.kernels import columns, compiled, kinematics, twists
+from motordyn.dynamics.kernels_algebra import (JIT, add_into, apply_N, bracket, cholesky_solve,
                                                cobracket_add, dot6, inertia_matrix, matvec6, zero)
 
 
@@ -121,9 +121,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = aba1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
 
-    tag = _source_tag(("kernels.py", "kernels_algebra.py", "kernels_aba.py"))
-    return ({"aba": njit(cache=CACHE, **JIT)(_renamed(aba, "_" + tag))},
-            {"aba": njit(parallel=True, cache=CACHE, **JIT)(_renamed(aba, "_parallel_" + tag))})
+    return compiled({"aba": aba}, ("kernels.py", "kernels_algebra.py", "kernels_aba.py"))
 
 
 SERIAL, PARALLEL = _drivers()
