@@ -196,3 +196,29 @@ def test_singular_random_robots_refused_as_by_cholesky(tmp_path, monkeypatch, fa
     with pytest.raises(motordyn.SingularMassMatrixError, match="mass matrix singular") as err:
         dyn.forward_dynamics(q, np.ones((5, dyn.nv)), np.ones((5, dyn.nv)))
     assert err.value.bad.tolist() == singular_states(dyn.mass_matrix(q)).tolist()
+
+
+@pytest.mark.parametrize("tree, seed", [(False, 0), (True, 2), (True, 5)])
+def test_aba_pivots_are_the_rules_diagonal(tmp_path, monkeypatch, tree, seed):
+    """The one rule reads the leaves-first Cholesky diagonal of ``M`` (``solve._factor``), which
+    is the ABA's: the kernel's pivot range equals it to rounding, and with ``MAX_CONDITION`` set
+    between the states' estimates the numpy ABA refuses exactly the states the rule refuses.
+    (With the factor taken root first, as before, the two diagonals differ.)"""
+    from motordyn.dynamics import solve
+    model = random_robot(tmp_path, tree, seed)
+    ref, fd = GADynamics(model), FastGADynamics(model)
+    rng = np.random.default_rng(seed)
+    q = ref.cspace.random(rng, 64)
+    v, tau = rng.uniform(-1, 1, (2, 64, model.nv))
+    M = ref.mass_matrix(q)
+    d = np.diagonal(solve._factor(M)[0], axis1=1, axis2=2)
+    lo, hi = d.min(-1), d.max(-1)
+    diag = kernel_aba(fd, q, v, tau)[1]
+    assert np.allclose(diag[:, 0], lo, rtol=1e-10, atol=0) and np.allclose(diag[:, 1], hi, rtol=1e-10, atol=0)
+    kappa = (hi / lo) ** 2
+    threshold = float(np.median(kappa))
+    monkeypatch.setattr(solve, "MAX_CONDITION", threshold)
+    above = kappa > threshold
+    assert 0 < above.sum() < len(q)
+    assert articulated_accelerations(ref, q, v, tau)[1].tolist() == above.tolist()
+    assert solve.singular_states(M).tolist() == above.tolist()

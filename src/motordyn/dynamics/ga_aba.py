@@ -32,13 +32,12 @@ joint-space inertia ``Gᵀ M_col G`` is no longer that of a tree and the tree AB
 robots with a non-identity ``G`` keep the Cholesky route.
 
 **Singular states.** The pivots ``D_i`` are the blocks of the leaves-first factorization
-``M = Lᵀ D L`` (no fill-in on a tree), so the Cholesky factors of the ``D_i`` are a Cholesky
-diagonal of ``M`` taken in the reverse order.  Where a ``D_i`` is not positive definite or
-that diagonal fails the rule of :func:`motordyn.dynamics.solve.diagonal_rule`, the whole batch
-goes the Cholesky route, which refuses by the one rule of :mod:`motordyn.dynamics.solve`
-with its usual error.  So the ABA never refuses a state the Cholesky route accepts; both
-diagonals bound ``cond(M)`` from below, and a state can only be solved here and refused
-there when ``cond(M) > MAX_CONDITION``.
+``M = U Uᵀ`` (no fill-in on a tree), and the Cholesky factors of the ``D_i``, taken leaves
+first too, are exactly the diagonal of ``U`` on which :mod:`motordyn.dynamics.solve` states
+its one rule.  So the ABA reads the same diagonal as the Cholesky route and refuses the same
+states (up to rounding at the threshold itself).  Where a ``D_i`` is not positive definite or
+the diagonal fails :func:`motordyn.dynamics.solve.diagonal_rule`, the whole batch goes the
+Cholesky route, which raises the rule's usual error naming the first refused state.
 """
 
 from __future__ import annotations

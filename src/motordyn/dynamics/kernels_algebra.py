@@ -256,25 +256,28 @@ def matvec6(A, x, out, transpose):
 
 @njit(inline="always", **JIT)
 def cholesky_factor(M, Lc):
-    """Lower Cholesky factor ``M = Lc Lcᵀ`` into ``Lc``; returns ``(min, max)`` of its diagonal.
+    """Leaves-first Cholesky factor ``M = U Uᵀ`` (``U`` upper triangular) into ``Lc``; returns
+    ``(min, max)`` of its diagonal.
 
-    A non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
+    The pivots are taken from the last coordinate back, as the rule of :mod:`motordyn.dynamics.solve`
+    does: in the tree's order they are the articulated-body pivots ``D_i`` of the ABA.  A
+    non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
     """
     n = M.shape[0]
     zero2(Lc)
     dmin, dmax = np.inf, 0.0
-    for j in range(n):
+    for j in range(n - 1, -1, -1):
         d = M[j, j]
-        for k in range(j):
+        for k in range(j + 1, n):
             d -= Lc[j, k] * Lc[j, k]
         if not d > 0.0:
             return 0.0, 1.0
         d = np.sqrt(d)
         Lc[j, j] = d
         dmin, dmax = min(dmin, d), max(dmax, d)
-        for i in range(j + 1, n):
+        for i in range(j):
             acc = M[i, j]
-            for k in range(j):
+            for k in range(j + 1, n):
                 acc -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = acc / d
     return dmin, dmax
@@ -282,16 +285,16 @@ def cholesky_factor(M, Lc):
 
 @njit(inline="always", **JIT)
 def cholesky_subst(Lc, b, x):
-    """``x = (Lc Lcᵀ)⁻¹ b`` by forward and back substitution."""
+    """``x = (U Uᵀ)⁻¹ b`` (``U = Lc`` from :func:`cholesky_factor`) by back and forward substitution."""
     n = Lc.shape[0]
-    for i in range(n):
+    for i in range(n - 1, -1, -1):
         acc = b[i]
-        for k in range(i):
+        for k in range(i + 1, n):
             acc -= Lc[i, k] * x[k]
         x[i] = acc / Lc[i, i]
-    for i in range(n - 1, -1, -1):
+    for i in range(n):
         acc = x[i]
-        for k in range(i + 1, n):
+        for k in range(i):
             acc -= Lc[k, i] * x[k]
         x[i] = acc / Lc[i, i]
 

@@ -1,9 +1,14 @@
 """Solves with the mass matrix: one rule for every backend on when ``M`` is too singular.
 
-``M = L Lᵀ`` (Cholesky).  A state is refused when ``L`` does not exist or is not finite,
-or when its diagonal spans more than ``√MAX_CONDITION`` (``(max dᵢ / min dᵢ)² >
-MAX_CONDITION``, a lower bound on cond(M)).  Every backend refuses by this rule, so the
-same states are refused everywhere.
+``M = U Uᵀ`` (Cholesky, leaves first: ``U`` upper triangular, its pivots taken from the last
+coordinate back).  A state is refused when ``U`` does not exist or is not finite, or when its
+diagonal spans more than ``√MAX_CONDITION`` (``(max dᵢ / min dᵢ)² > MAX_CONDITION``, a lower
+bound on cond(M)).  Every backend refuses by this rule, so the same states are refused
+everywhere.  The order matters: with the coordinates in the tree's order (parents first),
+eliminating from the last one back makes each pivot block the Schur complement of a body's
+subtree, ``Sᵢᵀ N^A_i Sᵢ``, which is the articulated-body pivot ``Dᵢ`` of the O(n) forward
+dynamics (:mod:`motordyn.dynamics.ga_aba`); so the ABA and the Cholesky route read the same
+diagonal, and refuse the same states.
 """
 
 from __future__ import annotations
@@ -32,10 +37,11 @@ class SingularMassMatrixError(np.linalg.LinAlgError, ValueError):
 
 
 def _factor(M):
-    """Cholesky factors of a batch (B, n, n) and the states the rule refuses (B,)."""
+    """Leaves-first Cholesky factors ``M = U Uᵀ`` of a batch (B, n, n) and the states the rule
+    refuses (B,).  ``U = J L J``, ``L`` the lower factor of ``J M J`` (``J`` reverses the order)."""
     with np.errstate(all="ignore"):
         finite = np.isfinite(M).all(axis=(-2, -1))
-        Ms = np.where(finite[:, None, None], M, np.eye(M.shape[-1]))
+        Ms = np.where(finite[:, None, None], M, np.eye(M.shape[-1]))[..., ::-1, ::-1]
         try:
             L = np.linalg.cholesky(Ms)
             failed = np.zeros(len(M), dtype=bool)
@@ -47,6 +53,7 @@ def _factor(M):
                     L[k] = np.linalg.cholesky(m)
                 except np.linalg.LinAlgError:
                     L[k], failed[k] = np.eye(M.shape[-1]), True
+        L = L[..., ::-1, ::-1]                               # U, upper triangular
         if M.shape[-1] == 0:
             return L, ~finite
         d = np.diagonal(L, axis1=-2, axis2=-1)
