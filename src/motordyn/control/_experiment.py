@@ -135,7 +135,7 @@ class Experiment:
 
     def run(self, *, reference=None, disturbance=_UNSET, mass_scale=1.0, noise=0.0,
             saturation=_UNSET, t_final=None, dt=None, integrator=None, coords=None,
-            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None):
+            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False):
         """Simulate the experiment, with any of its settings overridden.
 
         Parameters
@@ -169,6 +169,10 @@ class Experiment:
             Seed of the measurement noise.
         progress : bool, optional
             Show a progress bar (default: on a terminal, for long runs).
+        compiled : bool, optional
+            Run the compiled closed loop (:func:`motordyn.control.rollout.simulate`, the same
+            results to rounding, no controller signals) where it applies, the Python loop
+            elsewhere.  Default False: the Python loop.
 
         Returns
         -------
@@ -186,7 +190,10 @@ class Experiment:
         plant = self.plant if mass_scale == 1 else self.plant.with_mass_scale(mass_scale)
         q0 = self.q0 if q0 is None else q0
         v0 = self.v0 if v0 is None else v0
-        return simulate(plant, self.make_controller(ref), q0, v0,
+        run = simulate
+        if compiled:
+            from motordyn.control.rollout import simulate as run
+        return run(plant, self.make_controller(ref), q0, v0,
                         t_final=self.t_final if t_final is None else t_final,
                         dt=self.dt if dt is None else dt, control_dt=control_dt,
                         integrator=self.integrator if integrator is None else integrator,

@@ -377,16 +377,16 @@ def _drivers():
              for k, f in fns.items()})
 
 
-def _source_tag():
-    """A digest of the kernels' two source files.
+def _source_tag(*extra):
+    """A digest of the kernels' two source files (and of the ``extra`` paths).
 
     numba checks a cached function against its own file only; the drivers carry this
     digest in their names so that an edit of :mod:`~motordyn.dynamics.kernels_algebra`
-    also misses the cache.
+    also misses the cache (the compiled rollout adds its own files).
     """
     h = hashlib.sha1()
-    for name in ("kernels.py", "kernels_algebra.py"):
-        h.update((Path(__file__).parent / name).read_bytes())
+    for path in (Path(__file__).parent / "kernels.py", Path(__file__).parent / "kernels_algebra.py", *extra):
+        h.update(Path(path).read_bytes())
     return h.hexdigest()[:12]
 
 

@@ -46,7 +46,7 @@ from motordyn.sweep._stream import execute, read_log
 
 
 __all__ = ["ROBOTS", "CONTROLLERS", "SCENARIOS", "GAINS", "METRICS", "FAIL_ERROR", "QUICK_SEEDS",
-           "QUICK_T_FINAL", "REJECT_FRACTION", "MAX_JOINTS", "RULES", "cells", "run_cell", "run", "format_table",
+           "QUICK_T_FINAL", "REJECT_FRACTION", "MAX_JOINTS", "RULES", "cells", "simulate_cell", "run_cell", "run", "format_table",
            "write_csv", "read_csv", "verdict", "format_verdict", "format_diverged", "plot",
            "write_outputs", "timing_note", "read_log"]
 
@@ -103,8 +103,46 @@ def _joint_chattering(traj, div):
     return {f"chattering_j{j + 1}": out[j] for j in range(MAX_JOINTS)}
 
 
-def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0):
-    """Simulate one cell: ``seeds`` perturbed initial states in one batched call.
+def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0, compiled=None):
+    """The trajectory of one cell: ``seeds`` perturbed initial states in one batched call.
+
+    Parameters
+    ----------
+    robot, controller, scenario, seeds, t_final, dt, seed
+        As :func:`run_cell`.
+    compiled : bool, optional
+        Run the compiled closed loop (:mod:`motordyn.control.rollout`, same results to
+        rounding); ``False``: the Python loop of :func:`motordyn.control.simulate.simulate`,
+        the reference.  Default: compiled when numba is installed.
+
+    Returns
+    -------
+    Trajectory
+    """
+    from motordyn.control import controllers as ctl
+    from motordyn.control import experiments
+
+    if compiled is None:
+        import importlib.util
+        compiled = importlib.util.find_spec("numba") is not None
+    preset, amp = ROBOTS[robot]
+    exp = experiments.get(preset, backend="ga").with_settings(
+        controller=getattr(ctl, controller),
+        gains={k: np.asarray(v, dtype=float) if isinstance(v, list) else v
+               for k, v in GAINS[robot][controller].items()})
+    q0 = exp.q0 + np.random.default_rng(seed).uniform(-amp, amp, (seeds, exp.n))
+    sat = np.maximum(SAT_FACTOR * np.abs(exp.model.gravity(exp.reference(0.0)[0])), SAT_FLOOR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")                          # divergence is counted in run_cell
+        return exp.run(q0=q0, v0=np.zeros_like(q0), t_final=t_final, dt=dt, seed=seed,
+                       progress=False, disturbance="matched" if scenario == "matched" else "none",
+                       mass_scale=float(scenario[5:]) if scenario.startswith("mass_") else 1.0,
+                       noise=NOISE_STD if scenario == "noise" else 0.0,
+                       saturation=sat if scenario == "saturation" else None, compiled=compiled)
+
+
+def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0, compiled=None):
+    """Simulate one cell: ``seeds`` perturbed initial states in one batched call (:func:`simulate_cell`).
 
     Parameters
     ----------
@@ -116,6 +154,8 @@ def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0
         Duration and Euler step (s).
     seed : int
         Seed of the initial states and of the measurement noise.
+    compiled : bool, optional
+        See :func:`simulate_cell`.
 
     Returns
     -------
@@ -123,24 +163,10 @@ def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0
         The cell's arguments, ``diverged``/``unsettled``/``failed`` counts,
         ``<metric>_median`` and ``<metric>_p90`` for each of :data:`METRICS`, ``wall_s``.
     """
-    from motordyn.control import controllers as ctl
     from motordyn.control import experiments
 
     start = time.perf_counter()
-    preset, amp = ROBOTS[robot]
-    exp = experiments.get(preset, backend="ga").with_settings(
-        controller=getattr(ctl, controller),
-        gains={k: np.asarray(v, dtype=float) if isinstance(v, list) else v
-               for k, v in GAINS[robot][controller].items()})
-    q0 = exp.q0 + np.random.default_rng(seed).uniform(-amp, amp, (seeds, exp.n))
-    sat = np.maximum(SAT_FACTOR * np.abs(exp.model.gravity(exp.reference(0.0)[0])), SAT_FLOOR)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")                          # divergence is counted below
-        traj = exp.run(q0=q0, v0=np.zeros_like(q0), t_final=t_final, dt=dt, seed=seed,
-                       progress=False, disturbance="matched" if scenario == "matched" else "none",
-                       mass_scale=float(scenario[5:]) if scenario.startswith("mass_") else 1.0,
-                       noise=NOISE_STD if scenario == "noise" else 0.0,
-                       saturation=sat if scenario == "saturation" else None)
+    traj = simulate_cell(robot, controller, scenario, seeds, t_final, dt, seed, compiled)
     summ = experiments.summary(traj)
     div = np.asarray(traj.diverged, dtype=bool)
     vals = {m: np.where(div, np.inf, np.asarray(summ[m], dtype=float).reshape(-1)) for m in METRICS}

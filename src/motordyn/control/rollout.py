@@ -1,0 +1,245 @@
+"""Compiled closed loop: :func:`~motordyn.control.simulate.simulate` for a whole batch in one numba call.
+
+The plant's explicit Euler step in canonical coordinates, the controller law
+(:mod:`motordyn.control._laws_compiled`, transcribed from :mod:`motordyn.control.controllers`),
+the disturbance, the measurement noise, the saturation, the divergence check and the
+recording run together, run after run, in compiled code; the Python loop of
+:func:`~motordyn.control.simulate.simulate` stays the reference and the two are tested equal
+(``tests/test_rollout.py``).  What cannot change the numbers is done in Python, once:
+
+* the disturbance is sampled at the step times (a time-only :class:`Step`, :class:`Sine`, or
+  a :class:`Sum` of them);
+* the measurement noise is drawn from ``np.random.default_rng(seed)`` in the Python path's
+  order (reset, then each control step: ``q``, then ``q̇``);
+* LQR's gain and ``τ_d`` come from the controller object;
+* the end of the run (momenta, energies, errors, status) is the Python path's ``_finish``.
+
+:func:`simulate` takes :func:`~motordyn.control.simulate.simulate`'s arguments and runs the
+compiled rollout where :func:`unsupported` finds nothing against it, else the Python loop.
+The compiled path records no controller ``signals``; a run whose plant mass matrix is
+refused (``"singular"``) sends the whole batch to the Python loop, which handles it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from motordyn.control import controllers as ctl
+from motordyn.control import disturbances as dist
+from motordyn.control import simulate as sim
+from motordyn.control._laws_compiled import LAW_JIT, law, ismc_reset, ISMC
+from motordyn.control._simargs import check_noise, check_saturation, check_scalars
+from motordyn.control.references import Constant
+from motordyn.dynamics import kernels as K
+from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
+from motordyn.dynamics.kernels_algebra import CACHE
+from motordyn.dynamics.kernels import hamilton1, momenta1
+from motordyn.dynamics.solve import MAX_CONDITION
+
+__all__ = ["simulate", "unsupported", "LAWS"]
+
+#: the controllers with a compiled law, by exact type, and their codes
+LAWS = {ctl.HamiltonianBangBang: 0, ctl.MomentumPD: 1, ctl.SlidingMode: 2, ctl.ComputedTorque: 3,
+        ctl.IntegralSlidingMode: 4, ctl.PDGravity: 5, ctl.LQR: 6}
+#: the compiled rollout failed to compile in this process (the Python loop runs instead)
+_FAILED = []
+
+
+def _compiled_robot(dyn):
+    """Whether ``dyn`` is the compiled GA backend on vector-space joints whose motors the kernels compute."""
+    return type(dyn) is FastGADynamics and dyn.cspace.euclidean and not dyn._numpy_motors
+
+
+def _time_only(d):
+    return isinstance(d, (dist.Step, dist.Sine)) or (
+        isinstance(d, dist.Sum) and all(_time_only(t) for t in d.terms))
+
+
+def unsupported(plant, controller, *, integrator="euler", coords="canonical", control_dt=None,
+                dt=1e-3, disturbance=None, record_every=None, record_dt=None):
+    """Why the compiled rollout cannot run this simulation, or ``""`` if it can.
+
+    It runs explicit Euler in canonical coordinates, controlled and recorded every step, on
+    the compiled GA backend (plant and model) over revolute or prismatic joints, one of
+    :data:`LAWS` (exact type) with a :class:`~motordyn.control.references.Constant`
+    target, and no disturbance or a time-only one.
+
+    Returns
+    -------
+    str
+    """
+    why = []
+    if integrator != "euler" or coords != "canonical":
+        why.append(f"integrator {integrator!r} in {coords!r} coordinates (compiled: 'euler', 'canonical')")
+    if control_dt not in (None, dt) or record_every not in (None, 1) or record_dt not in (None, dt):
+        why.append("a control or record period other than dt")
+    if not (_compiled_robot(plant) and _compiled_robot(getattr(controller, "model", None))):
+        why.append("plant or model not the compiled GA backend on vector-space joints")
+    elif plant.nv != controller.model.nv:
+        why.append("plant and model of different sizes")
+    if type(controller) not in LAWS:
+        why.append(f"controller {type(controller).__name__} has no compiled law")
+    ref = getattr(controller, "reference", None)
+    if not (isinstance(ref, Constant) and ref.q.shape == (plant.nv,)):
+        why.append("reference not a Constant target of shape (n,)")
+    if disturbance is not None and not _time_only(disturbance):
+        why.append("disturbance not a time-only Step/Sine/Sum")
+    return "; ".join(why)
+
+
+def pack(controller, B):
+    """The law's code and gains as the compiled law takes them: ``(code, mats, vecs, K, τ_d, flag)``.
+
+    ``mats`` (5, n, n): MomentumPD ``K_p, K_v``; SlidingMode ``K, K_S``; ComputedTorque and
+    PDGravity ``K_p, K_d``; IntegralSlidingMode ``K_p, K_d, α1, α2, Λ``.  ``vecs`` (2, n):
+    Bang-Bang ``u_max, b``.  ``K`` (n, 2n) and ``τ_d`` (B, n): LQR.  ``flag``: SlidingMode's
+    ``printed``.
+    """
+    c, n = controller, controller.n
+    code = LAWS[type(c)]
+    mats, vecs, gain, tau = np.zeros((5, n, n)), np.zeros((2, n)), np.zeros((n, 2 * n)), np.zeros((B, n))
+    names = {1: ("kp", "kv"), 2: ("k", "ks"), 3: ("kp", "kd"), 4: ("kp", "kd", "a1", "a2", "lam"),
+             5: ("kp", "kd")}.get(code, ())
+    for k, name in enumerate(names):
+        mats[k] = getattr(c, name)
+    if code == 0:
+        vecs[0], vecs[1] = c.u_max, c.b
+    if code == 6:
+        qd, vd, ad = c.reference(0.0)
+        gain[:] = c.K
+        tau[:] = c.model.inverse_dynamics(np.broadcast_to(qd, (B, n)), np.broadcast_to(vd, (B, n)),
+                                          np.broadcast_to(ad, (B, n)))
+    return code, mats, vecs, gain, tau, bool(getattr(c, "printed", False))
+
+
+def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, sat, dt, steps,
+             max_velocity, max_condition, rbp, rbm, Em, Q, V, X, U, stop):
+    """Every run of the batch, one after the other; returns the first run whose plant M the
+    rule refuses (the caller then runs the Python loop), or -1.  Writes rows ``0..stop[b]``
+    of ``Q, V, X, U`` (``stop[b] = -1``: ran to the end)."""
+    B, n = Q0.shape
+    for b in range(B):
+        q, v, p = Q0[b].copy(), V0[b].copy(), np.empty(n)
+        momenta1(q, Em, v, rbp, p)
+        dHdq, rate, qdot = np.empty(n), np.empty(n), np.empty(n)
+        lo, hi = hamilton1(q, Em, p, rbp, dHdq, rate, qdot)
+        if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
+            return b
+        z, w, u = np.zeros(n), np.zeros(n), np.empty(n)
+        qm, vm = q, v
+        if noise.shape[0]:
+            qm, vm = q + noise[0, 0, b], v + noise[0, 1, b]
+        if code == ISMC:
+            ismc_reset(qm, vm, qd, mats[4], z, w)
+        for i in range(steps + 1):
+            if noise.shape[0]:
+                qm, vm = q + noise[i + 1, 0, b], v + noise[i + 1, 1, b]
+            else:
+                qm, vm = q, v
+            law(code, qm, vm, qd, mats, vecs, gain, tau_ref[b], flag, dt, z, w, Em, rbm, u)
+            if sat.shape[0]:
+                for j in range(n):
+                    if u[j] < -sat[j]:
+                        u[j] = -sat[j]
+                    elif u[j] > sat[j]:
+                        u[j] = sat[j]
+            Q[i, b], V[i, b], X[i, b], U[i, b] = q, v, p, u
+            if i == steps:
+                break
+            qn, pn = q + dt * qdot, p + dt * ((u + dist_t[i]) - dHdq)      # explicit Euler on (q, p)
+            dHdq, qdot = np.empty(n), np.full(n, np.nan)
+            if np.all(np.isfinite(qn)) and np.all(np.isfinite(pn)):
+                lo, hi = hamilton1(qn, Em, pn, rbp, dHdq, rate, qdot)
+                if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
+                    return b
+            if not np.all(np.abs(qdot) <= max_velocity):                  # NaN compares False
+                stop[b] = i
+                break
+            q, p, v = qn, pn, qdot
+    return -1
+
+
+_KERNEL = njit(cache=CACHE, **LAW_JIT)(K._renamed(_rollout, "_" + K._source_tag(
+    __file__, Path(__file__).with_name("_laws_compiled.py"))))
+
+
+def _arg(x):
+    """A fresh C-contiguous, writable float64 copy (one compiled signature)."""
+    return np.array(x, dtype=np.float64, order="C")
+
+
+def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
+             integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
+             saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
+             progress=None):
+    """:func:`motordyn.control.simulate.simulate`, by the compiled rollout where it applies.
+
+    Parameters
+    ----------
+    plant, controller, q0, v0, t_final, dt, control_dt, integrator, coords, disturbance, noise_std, saturation, seed, max_velocity, record_every, record_dt, progress
+        As :func:`motordyn.control.simulate.simulate`.
+
+    Returns
+    -------
+    Trajectory
+        The Python loop's (to rounding), without the controller's ``signals``; where
+        :func:`unsupported` gives a reason, or a run's plant mass matrix is refused, it is
+        the Python loop's own.
+    """
+    args = dict(t_final=t_final, dt=dt, control_dt=control_dt, integrator=integrator, coords=coords,
+                disturbance=disturbance, noise_std=noise_std, saturation=saturation, seed=seed,
+                max_velocity=max_velocity, record_every=record_every, record_dt=record_dt,
+                progress=progress)
+    python = lambda: sim.simulate(plant, controller, q0, v0, **args)      # noqa: E731
+    if _FAILED or unsupported(plant, controller, integrator=integrator, coords=coords, control_dt=control_dt,
+                              dt=dt, disturbance=disturbance, record_every=record_every, record_dt=record_dt):
+        return python()
+    if not (np.isfinite(t_final) and t_final > 0 and np.isfinite(dt) and 0 < dt <= t_final):
+        return python()                                 # its refusal
+    (q, v), _ = plant.batch.validate(q0=q0, v0=np.zeros(plant.nv) if v0 is None else v0)
+    q, v = _arg(q), _arg(v)
+    B, n = q.shape
+    sat, noise = check_saturation(saturation, n), check_noise(noise_std)
+    check_scalars(max_velocity, seed)
+    steps = int(round(t_final / dt))
+    rec = sim._Record(steps, 1, B, n, n, dt)
+    zeros = np.zeros((1, n))
+    dist_t = np.array([disturbance(i * dt, zeros, zeros)[0] for i in range(steps)]) \
+        if disturbance is not None else np.zeros((steps, n))
+    draws = np.empty((0, 2, B, n))
+    if noise.any():                                     # the Python path's stream: reset, then each step
+        draws = np.random.default_rng(seed).standard_normal((steps + 2, 2, B, n))
+        draws[:, 0] *= noise[0]
+        draws[:, 1] *= noise[1]
+    code, mats, vecs, gain, tau, flag = pack(controller, B)
+    qd = _arg(controller.reference.q)
+    stop = np.full(B, -1, dtype=np.int64)
+    out = (q, v, qd, mats, vecs, gain, _arg(tau), flag, _arg(dist_t), draws,
+           np.zeros(0) if sat is None else _arg(sat), float(dt), steps,
+           float(max_velocity), MAX_CONDITION, plant._rb, controller.model._rb, np.empty((0, 8)),
+           rec.Q, rec.V, rec.X, rec.U, stop)
+    try:
+        bad = _KERNEL(code, *out)
+    except Exception as e:                              # noqa: BLE001 - any compile failure falls back
+        if _KERNEL.signatures:
+            raise
+        _FAILED.append(repr(e))
+        warnings.warn(f"motordyn's compiled rollout failed to compile ({e!r}); the Python loop runs "
+                      "instead (same results, slower)", KernelFallbackWarning, stacklevel=2)
+        return python()
+    if bad >= 0:
+        return python()
+    runs = sim.Runs(B, sim.SYMPLECTIC_MAX_ITER, sim.SYMPLECTIC_TOL)
+    for b in np.flatnonzero(stop >= 0):
+        runs.stop(np.arange(B) == b, stop[b] * dt + dt, "diverged")
+    T = steps + 1 if (stop < 0).any() else int(stop.max()) + 1
+    rec.index = list(range(T))
+    rec.R[:T] = qd
+    traj = sim._finish(plant, rec, True, runs, max_velocity)
+    if traj.diverged.any():
+        warnings.warn(runs.stop_message(max_velocity), sim.SimulationDiverged, stacklevel=2)
+    return traj
