@@ -135,7 +135,7 @@ class Experiment:
 
     def run(self, *, reference=None, disturbance=_UNSET, mass_scale=1.0, noise=0.0,
             saturation=_UNSET, t_final=None, dt=None, integrator=None, coords=None,
-            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False):
+            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False, energies=True):
         """Simulate the experiment, with any of its settings overridden.
 
         Parameters
@@ -173,6 +173,9 @@ class Experiment:
             Run the compiled closed loop (:func:`motordyn.control.rollout.simulate`, the same
             results to rounding, no controller signals) where it applies, the Python loop
             elsewhere.  Default False: the Python loop.
+        energies : bool, optional
+            With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN and saves their
+            pass over every recorded state.  Default True.
 
         Returns
         -------
@@ -192,7 +195,9 @@ class Experiment:
         v0 = self.v0 if v0 is None else v0
         run = simulate
         if compiled:
-            from motordyn.control.rollout import simulate as run
+            from functools import partial
+            from motordyn.control.rollout import simulate as compiled_run
+            run = partial(compiled_run, energies=energies)
         return run(plant, self.make_controller(ref), q0, v0,
                         t_final=self.t_final if t_final is None else t_final,
                         dt=self.dt if dt is None else dt, control_dt=control_dt,

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from motordyn.dynamics.kernels import coriolis1, energies1, mass1, momenta1, rnea1
+from motordyn.dynamics.kernels import coriolis1, energies1, hamilton1, momenta1, rnea1
 
 #: the laws' codes in the compiled rollout
 BANGBANG, MOMENTUM_PD, SLIDING_MODE, COMPUTED_TORQUE, ISMC, PD_GRAVITY, LQR = range(7)
@@ -40,18 +40,19 @@ def _gravity(q, Em, rb, g):
 
 
 @njit(inline="always", **LAW_JIT)
-def bang_bang(q, v, qd, u_max, b, Em, rb, u):
+def bang_bang(q, v, qd, u_max, b, E0, Em, rb, u):
     """:class:`~motordyn.control.controllers.HamiltonianBangBang`: relay on ``H_j ± b_j e_j``.
 
     ``H`` is the model's telescoping split with ``frozen="inner"`` at ``(e, q̇)``
     (:meth:`Dynamics._telescoping`: prefix ``k`` keeps joints ``>= n - k``, the others at
-    ``0`` and at rest).
+    ``0`` and at rest); ``E0`` is the energy with every joint frozen (:func:`frozen_energy`).
     """
     n, nb = q.shape[0], rb.parent.shape[0]
     e = q - qd
     E = np.empty(n + 1)
+    E[0] = E0                                                # every joint frozen: a constant
     qs, vs, T, V = np.empty(n), np.empty(n), np.empty(nb), np.empty(nb)
-    for k in range(n + 1):
+    for k in range(1, n + 1):
         for j in range(n):
             kept = j >= n - k
             qs[j] = e[j] if kept else 0.0
@@ -61,7 +62,6 @@ def bang_bang(q, v, qd, u_max, b, Em, rb, u):
         for i in range(1, nb):
             acc += T[i] + V[i]
         E[k] = acc
-    E0 = E[0]
     for k in range(n + 1):
         E[k] = E[k] - E0
     for j in range(n):
@@ -71,26 +71,42 @@ def bang_bang(q, v, qd, u_max, b, Em, rb, u):
 
 
 @njit(inline="always", **LAW_JIT)
+def frozen_energy(n, Em, rb):
+    """``Σ_j (T_j + V_j)`` at ``q = q̇ = 0``: the first term of :func:`bang_bang`'s split."""
+    nb = rb.parent.shape[0]
+    T, V = np.empty(nb), np.empty(nb)
+    energies1(np.zeros(n), Em, np.zeros(n), rb, T, V)
+    acc = T[0] + V[0]
+    for i in range(1, nb):
+        acc += T[i] + V[i]
+    return acc
+
+
+@njit(inline="always", **LAW_JIT)
 def momentum_terms(q, v, qd, Em, rb):
     """:meth:`~motordyn.control.controllers.MomentumPD._momentum_terms`: ``θ̃``, ``p̃``, ``∂H/∂q``.
 
-    ``ṗ_d = 0`` for a constant reference.
+    ``ṗ_d = 0`` for a constant reference.  ``∂H/∂q`` (Eq. 88) comes from the Hamiltonian
+    kernel at ``p = M q̇`` (one kinematics pass instead of the ``M, C, g`` passes; equal to
+    ``g - Cᵀq̇`` to rounding), or as ``g - Cᵀq̇`` where that kernel's Cholesky factor fails.
     """
     n = q.shape[0]
-    M, C = np.empty((n, n)), np.empty((n, n))
-    g, p = np.empty(n), np.empty(n)
-    mass1(q, Em, rb, M)
-    coriolis1(q, Em, v, rb, C)
-    _gravity(q, Em, rb, g)
+    p, dHdq, rate, vel = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     momenta1(q, Em, v, rb, p)
-    eq, ep, dHdq = qd - q, np.empty(n), np.empty(n)
+    lo, _ = hamilton1(q, Em, p, rb, dHdq, rate, vel)
+    if not lo > 0.0:
+        C, g = np.empty((n, n)), np.empty(n)
+        coriolis1(q, Em, v, rb, C)
+        _gravity(q, Em, rb, g)
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += C[j, i] * v[j]
+            dHdq[i] = g[i] - acc                             # Eq. 88: g - Cᵀq̇
+    ep = np.empty(n)
     for i in range(n):
         ep[i] = 0.0 - p[i]                                   # p_d - p, p_d = M q̇_d = 0
-        acc = 0.0
-        for j in range(n):
-            acc += C[j, i] * v[j]
-        dHdq[i] = g[i] - acc                                 # Eq. 88: g - Cᵀq̇
-    return eq, ep, dHdq
+    return qd - q, ep, dHdq
 
 
 @njit(inline="always", **LAW_JIT)
@@ -196,10 +212,10 @@ def lqr(q, v, qd, K, tau_ref, u):
 
 
 @njit(inline="always", **LAW_JIT)
-def law(code, q, v, qd, mats, vecs, K, tau_ref, flag, dt, z, w, Em, rb, u):
+def law(code, q, v, qd, mats, vecs, K, tau_ref, flag, dt, z, w, E0, Em, rb, u):
     """The torque ``u`` of law ``code`` at the measured ``(q, q̇)``; gains packed by :func:`motordyn.control.rollout.pack`."""
     if code == BANGBANG:
-        bang_bang(q, v, qd, vecs[0], vecs[1], Em, rb, u)
+        bang_bang(q, v, qd, vecs[0], vecs[1], E0, Em, rb, u)
     elif code == MOMENTUM_PD:
         momentum_pd(q, v, qd, mats[0], mats[1], Em, rb, u)
     elif code == SLIDING_MODE:

@@ -31,7 +31,7 @@ from numba import njit
 from motordyn.control import controllers as ctl
 from motordyn.control import disturbances as dist
 from motordyn.control import simulate as sim
-from motordyn.control._laws_compiled import LAW_JIT, law, ismc_reset, ISMC
+from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
 from motordyn.dynamics import kernels as K
@@ -130,6 +130,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
         if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
             return b
         z, w, u = np.zeros(n), np.zeros(n), np.empty(n)
+        E0 = frozen_energy(n, Em, rbm) if code == BANGBANG else 0.0
         qm, vm = q, v
         if noise.shape[0]:
             qm, vm = q + noise[0, 0, b], v + noise[0, 1, b]
@@ -140,7 +141,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
                 qm, vm = q + noise[i + 1, 0, b], v + noise[i + 1, 1, b]
             else:
                 qm, vm = q, v
-            law(code, qm, vm, qd, mats, vecs, gain, tau_ref[b], flag, dt, z, w, Em, rbm, u)
+            law(code, qm, vm, qd, mats, vecs, gain, tau_ref[b], flag, dt, z, w, E0, Em, rbm, u)
             if sat.shape[0]:
                 for j in range(n):
                     if u[j] < -sat[j]:
@@ -175,13 +176,16 @@ def _arg(x):
 def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
              integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
              saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
-             progress=None):
+             progress=None, energies=True):
     """:func:`motordyn.control.simulate.simulate`, by the compiled rollout where it applies.
 
     Parameters
     ----------
     plant, controller, q0, v0, t_final, dt, control_dt, integrator, coords, disturbance, noise_std, saturation, seed, max_velocity, record_every, record_dt, progress
         As :func:`motordyn.control.simulate.simulate`.
+    energies : bool, optional
+        Compute ``H`` and ``H_local`` at every recorded state (default); ``False`` leaves
+        them NaN in the compiled path and saves that pass (the Python loop computes them).
 
     Returns
     -------
@@ -239,7 +243,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     T = steps + 1 if (stop < 0).any() else int(stop.max()) + 1
     rec.index = list(range(T))
     rec.R[:T] = qd
-    traj = sim._finish(plant, rec, True, runs, max_velocity)
+    traj = sim._finish(plant, rec, True, runs, max_velocity, bool(energies))
     if traj.diverged.any():
         warnings.warn(runs.stop_message(max_velocity), sim.SimulationDiverged, stacklevel=2)
     return traj

@@ -315,15 +315,16 @@ class _Record:
             self.S[name][k, live] = s[live]
 
 
-def _finish(plant, rec, canonical, runs, max_velocity):
-    """Energies (and momenta, unless integrated) of the whole run in one batch call."""
+def _finish(plant, rec, canonical, runs, max_velocity, energies=True):
+    """Energies (and momenta, unless integrated) of the whole run in one batch call (``energies=False``: NaN)."""
     k = len(rec.index)
     Q, V, U, R = rec.Q[:k], rec.V[:k], rec.U[:k], rec.R[:k]
     T, B, n = V.shape
     qs, vs = Q.reshape(T * B, -1), V.reshape(-1, n)
     P = rec.X[:k] if canonical else finite_rows(plant.batch.momenta, qs, vs).reshape(T, B, n)
-    energies = plant.batch.body_energies
-    HL = finite_rows(lambda q, v: sum(energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1)
+    body_energies = plant.batch.body_energies
+    HL = finite_rows(lambda q, v: sum(body_energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1) \
+        if energies is True else np.full((T, B, plant.n_bodies), np.nan)
     err = (Q - R) if plant.cspace.euclidean else finite_rows(
         lambda q, r: plant.batch.difference(r, q), qs, R.reshape(T * B, -1), n).reshape(T, B, n)
     status, reason = runs.finish()

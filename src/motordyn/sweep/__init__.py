@@ -138,7 +138,8 @@ def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, s
                        progress=False, disturbance="matched" if scenario == "matched" else "none",
                        mass_scale=float(scenario[5:]) if scenario.startswith("mass_") else 1.0,
                        noise=NOISE_STD if scenario == "noise" else 0.0,
-                       saturation=sat if scenario == "saturation" else None, compiled=compiled)
+                       saturation=sat if scenario == "saturation" else None, compiled=compiled,
+                       energies=False)                           # the metrics take no energies
 
 
 def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0, compiled=None):
