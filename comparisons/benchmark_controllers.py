@@ -41,6 +41,8 @@ parser.add_argument("--workers", type=int, default=None,
 parser.add_argument("--seed", type=int, default=0, help="seed of the initial states and noise")
 parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="address of a Dask scheduler (e.g. tcp://host:8786) to run the cells on")
+parser.add_argument("--python", action="store_true",
+                    help="run the Python loop (the reference) instead of the compiled closed loop")
 parser.add_argument("--log", default=None, metavar="PATH",
                     help="JSON-lines log of finished cells; a re-run with it resumes (default none)")
 
@@ -59,7 +61,8 @@ if __name__ == "__main__":          # worker processes are spawned: keep the run
     start = time.perf_counter()
     try:
         rows = sweep.run(seeds=args.seeds, t_final=args.t_final, quick=args.quick,
-                         executor=executor, seed=args.seed, out=args.log)
+                         executor=executor, seed=args.seed, out=args.log,
+                         compiled=False if args.python else None)
     finally:
         if client is not None:
             client.close()

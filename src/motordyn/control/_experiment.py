@@ -228,15 +228,17 @@ def summary(traj):
         than two finite samples gets ``nan`` everywhere.
     """
     T, B, _ = traj.q.shape
-    runs = []
-    for b in range(B):
-        ok = np.all(np.isfinite(traj.q[:, b]) & np.isfinite(traj.tau[:, b])
-                    & np.isfinite(traj.q_ref[:, b]), axis=-1)
-        k = T if ok.all() else int(np.argmin(ok))
-        if k < 2:
-            runs.append(None)
-        else:
-            runs.append(metrics.summary(traj.t[:k], traj.error[:k, b], traj.tau[:k, b]))
+    ok = np.all(np.isfinite(traj.q) & np.isfinite(traj.tau) & np.isfinite(traj.q_ref), axis=-1)   # (T, B)
+    whole = np.flatnonzero(ok.all(axis=0)) if T >= 2 else np.zeros(0, dtype=int)
+    runs = [None] * B
+    if len(whole):                                   # the runs that reached the end: one batch call
+        got = metrics.summary(traj.t, traj.error[:, whole], traj.tau[:, whole])
+        for i, b in enumerate(whole):
+            runs[b] = {key: vals[i] for key, vals in got.items()}
+    for b in np.flatnonzero(~ok.all(axis=0)):
+        k = int(np.argmin(ok[:, b]))
+        if k >= 2:
+            runs[b] = metrics.summary(traj.t[:k], traj.error[:k, b], traj.tau[:k, b])
     keys = next((r.keys() for r in runs if r is not None),
                 metrics.summary(np.arange(2.0), np.zeros((2, 1)), np.zeros((2, 1))).keys())
     runs = [r if r is not None else dict.fromkeys(keys, float("nan")) for r in runs]

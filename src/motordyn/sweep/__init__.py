@@ -31,6 +31,7 @@ settling all count; chattering: per joint and summed).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import math
 import os
 import time
@@ -183,7 +184,7 @@ def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0
 
 
 def run(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=None, dt=1e-3,
-        seed=0, quick=False, executor=None, progress=None, out=None):
+        seed=0, quick=False, executor=None, progress=None, out=None, compiled=None):
     """Run a sweep, one task per cell, rows streamed back as the cells finish.
 
     Parameters
@@ -206,6 +207,8 @@ def run(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=None
         JSON-lines log: each cell is appended as it finishes; cells already logged are not
         run again, so a killed sweep resumes from them when re-run with the same ``out``
         (:func:`read_log`).  Logged cells of other settings are kept but not returned.
+    compiled : bool, optional
+        As :func:`simulate_cell` (default: the compiled closed loop when numba is installed).
 
     Returns
     -------
@@ -221,7 +224,8 @@ def run(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=None
         import multiprocessing
         executor = own = cf.ProcessPoolExecutor(os.cpu_count(), multiprocessing.get_context("spawn"))
     try:
-        return execute(run_cell, todo, executor, progress=progress, out=out)
+        fn = run_cell if compiled is None else functools.partial(run_cell, compiled=bool(compiled))
+        return execute(fn, todo, executor, progress=progress, out=out)
     finally:
         if own is not None:
             own.shutdown(cancel_futures=True)
