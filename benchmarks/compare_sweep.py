@@ -2,7 +2,9 @@
 
     PYTHONPATH=src python benchmarks/compare_sweep.py docs/results/benchmark_controllers.csv /tmp/bench_full/benchmark_controllers.csv
 
-Cells are matched by (robot, controller, scenario, seeds, t_final, dt, seed); every column
+Cells are matched by (robot, controller, scenario, seeds, t_final, dt, seed); every cell of
+the reference must be in the other file (which may have more, e.g. a subset run in the Python
+loop against a full compiled run), and every column
 but ``wall_s`` must agree: counts exactly, finite numbers to ``--rtol`` relative (default
 1e-9), ``inf`` and NaN exactly.  Prints the largest relative difference and the cells that
 differ; exits 1 if any does.
@@ -27,8 +29,6 @@ def differences(ref_rows, rows, rtol):
     """``(largest relative difference, [(cell, column, reference, other), ...])`` over shared cells."""
     other = {tuple(r.get(k) for k in KEY): r for r in rows}
     worst, bad = 0.0, []
-    if len(other) != len(ref_rows):
-        bad.append(("cells", "count", len(ref_rows), len(other)))
     for r in ref_rows:
         o = other.get(tuple(r.get(k) for k in KEY))
         if o is None:
