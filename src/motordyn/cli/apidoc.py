@@ -23,7 +23,7 @@ MODULES = ("motordyn",
            "motordyn.dynamics.inputs", "motordyn.dynamics.conformance", "motordyn.dynamics.ga",
            "motordyn.dynamics.fast", "motordyn.dynamics.pinocchio_backend",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
-           "motordyn.control.simulate", "motordyn.control.experiments",
+           "motordyn.control.simulate", "motordyn.control.rollout", "motordyn.control.experiments",
            "motordyn.analysis.consistency", "motordyn.analysis.metrics", "motordyn.analysis.plotting",
            "motordyn.sweep", "motordyn.bench", "motordyn.cli.reproduce", "motordyn.cli.apidoc")
 

@@ -68,9 +68,15 @@ def unsupported(plant, controller, *, integrator="euler", coords="canonical", co
     :data:`LAWS` (exact type) with a :class:`~motordyn.control.references.Constant`
     target, and no disturbance or a time-only one.
 
+    Parameters
+    ----------
+    plant, controller, integrator, coords, control_dt, dt, disturbance, record_every, record_dt
+        As :func:`motordyn.control.simulate.simulate`.
+
     Returns
     -------
     str
+        The reasons, joined by ``"; "``.
     """
     why = []
     if integrator != "euler" or coords != "canonical":
