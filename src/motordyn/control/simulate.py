@@ -324,7 +324,7 @@ def _finish(plant, rec, canonical, runs, max_velocity, energies=True):
     P = rec.X[:k] if canonical else finite_rows(plant.batch.momenta, qs, vs).reshape(T, B, n)
     body_energies = plant.batch.body_energies
     HL = finite_rows(lambda q, v: sum(body_energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1) \
-        if energies is True else np.full((T, B, plant.n_bodies), np.nan)
+        if energies else np.full((T, B, plant.n_bodies), np.nan)
     err = (Q - R) if plant.cspace.euclidean else finite_rows(
         lambda q, r: plant.batch.difference(r, q), qs, R.reshape(T * B, -1), n).reshape(T, B, n)
     status, reason = runs.finish()
