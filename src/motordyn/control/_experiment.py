@@ -135,7 +135,7 @@ class Experiment:
 
     def run(self, *, reference=None, disturbance=_UNSET, mass_scale=1.0, noise=0.0,
             saturation=_UNSET, t_final=None, dt=None, integrator=None, coords=None,
-            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None):
+            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False, energies=True):
         """Simulate the experiment, with any of its settings overridden.
 
         Parameters
@@ -169,6 +169,13 @@ class Experiment:
             Seed of the measurement noise.
         progress : bool, optional
             Show a progress bar (default: on a terminal, for long runs).
+        compiled : bool, optional
+            Run the compiled closed loop (:func:`motordyn.control.rollout.simulate`, the same
+            results to rounding, no controller signals) where it applies, the Python loop
+            elsewhere.  Default False: the Python loop.
+        energies : bool, optional
+            With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN and saves their
+            pass over every recorded state.  Default True.
 
         Returns
         -------
@@ -186,7 +193,12 @@ class Experiment:
         plant = self.plant if mass_scale == 1 else self.plant.with_mass_scale(mass_scale)
         q0 = self.q0 if q0 is None else q0
         v0 = self.v0 if v0 is None else v0
-        return simulate(plant, self.make_controller(ref), q0, v0,
+        run = simulate
+        if compiled:
+            from functools import partial
+            from motordyn.control.rollout import simulate as compiled_run
+            run = partial(compiled_run, energies=energies)
+        return run(plant, self.make_controller(ref), q0, v0,
                         t_final=self.t_final if t_final is None else t_final,
                         dt=self.dt if dt is None else dt, control_dt=control_dt,
                         integrator=self.integrator if integrator is None else integrator,
@@ -216,15 +228,17 @@ def summary(traj):
         than two finite samples gets ``nan`` everywhere.
     """
     T, B, _ = traj.q.shape
-    runs = []
-    for b in range(B):
-        ok = np.all(np.isfinite(traj.q[:, b]) & np.isfinite(traj.tau[:, b])
-                    & np.isfinite(traj.q_ref[:, b]), axis=-1)
-        k = T if ok.all() else int(np.argmin(ok))
-        if k < 2:
-            runs.append(None)
-        else:
-            runs.append(metrics.summary(traj.t[:k], traj.error[:k, b], traj.tau[:k, b]))
+    ok = np.all(np.isfinite(traj.q) & np.isfinite(traj.tau) & np.isfinite(traj.q_ref), axis=-1)   # (T, B)
+    whole = np.flatnonzero(ok.all(axis=0)) if T >= 2 else np.zeros(0, dtype=int)
+    runs = [None] * B
+    if len(whole):                                   # the runs that reached the end: one batch call
+        got = metrics.summary(traj.t, traj.error[:, whole], traj.tau[:, whole])
+        for i, b in enumerate(whole):
+            runs[b] = {key: vals[i] for key, vals in got.items()}
+    for b in np.flatnonzero(~ok.all(axis=0)):
+        k = int(np.argmin(ok[:, b]))
+        if k >= 2:
+            runs[b] = metrics.summary(traj.t[:k], traj.error[:k, b], traj.tau[:k, b])
     keys = next((r.keys() for r in runs if r is not None),
                 metrics.summary(np.arange(2.0), np.zeros((2, 1)), np.zeros((2, 1))).keys())
     runs = [r if r is not None else dict.fromkeys(keys, float("nan")) for r in runs]

@@ -396,13 +396,23 @@ def compiled(fns, sources=("kernels.py", "kernels_algebra.py")):
     numba checks a cached function against its own file only; the digest makes an edit of
     any of the kernels' source files miss the cache.
     """
-    h = hashlib.sha1()
-    for name in sources:
-        h.update((Path(__file__).parent / name).read_bytes())
-    tag = h.hexdigest()[:12]
+    tag = _source_tag(*sources)
     return ({k: njit(cache=CACHE, **JIT)(_renamed(f, "_" + tag)) for k, f in fns.items()},
             {k: njit(parallel=True, cache=CACHE, **JIT)(_renamed(f, "_parallel_" + tag))
              for k, f in fns.items()})
+
+
+def _source_tag(*paths):
+    """A digest of source files: names in this directory, or paths (the compiled rollout adds its own).
+
+    numba checks a cached function against its own file only; the drivers carry this digest in
+    their names so that an edit of any file they inline (e.g. :mod:`~motordyn.dynamics.kernels_algebra`)
+    also misses the cache.
+    """
+    h = hashlib.sha1()
+    for path in paths:
+        h.update((Path(__file__).parent / path).read_bytes())
+    return h.hexdigest()[:12]
 
 
 def _renamed(f, suffix):
