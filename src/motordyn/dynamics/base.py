@@ -329,11 +329,11 @@ class Dynamics(PublicInterface, abc.ABC):
     def _call(self, impl, weight=1, **arrays):
         """Validate, batch, and run ``impl`` chunk by chunk (peak memory independent of B)."""
         xs, lead = self._inputs(**arrays)
-        B, size = len(xs[0]), self.chunk_states(weight)
-        if B <= size:
+        B = len(xs[0])
+        if B == 1 or B <= self.chunk_states(weight):       # (one state: no chunk to size)
             res = impl(*xs)
         else:
-            res = _chunked(impl, xs, B, size)
+            res = _chunked(impl, xs, B, self.chunk_states(weight))
         if isinstance(res, tuple):
             return tuple(self._out(r, lead) for r in res)
         return self._out(res, lead)

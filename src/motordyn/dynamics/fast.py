@@ -34,6 +34,22 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
+#: driver → its compiled entry point, once it has run in this process (compiled or loaded
+#: from the cache); calling that skips the dispatcher's typing of the arguments (~3 µs, most
+#: of it the :class:`~motordyn.dynamics.kernels.Robot` tuple), exact because :meth:`FastGADynamics._run`
+#: always passes the same types (C-contiguous, writable float64 arrays, one ``Robot`` layout)
+_READY = {}
+
+
+def _entry_point(kernel, args):
+    """The compiled entry point of ``kernel`` for the types of ``args`` (or the dispatcher itself).
+
+    The dispatcher stands in where numba keeps no overload for exactly these types (an
+    argument that it would convert), so a call never runs code compiled for other types.
+    """
+    sig = tuple(kernel.typeof_pyval(a) for a in args)
+    cres = kernel.overloads.get(sig)
+    return kernel if cres is None else cres.entry_point
 
 
 #: joint types whose motors the kernels compute; any other runs :meth:`Joint.motor` in numpy
@@ -120,8 +136,9 @@ class FastGADynamics(GADynamics):
         kernel = (K.PARALLEL if len(q) >= PARALLEL_BATCH else K.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
-        if kernel.signatures:
-            kernel(*args)
+        entry = _READY.get(kernel)
+        if entry is not None:
+            entry(*args)
             return True
         try:
             kernel(*args)                             # the first call compiles (or loads the cache)
@@ -131,6 +148,7 @@ class FastGADynamics(GADynamics):
                           "reference recursion computes it instead (same results, slower)",
                           KernelFallbackWarning, stacklevel=4)
             return False
+        _READY[kernel] = _entry_point(kernel, args)
         return True
 
     def _check(self, q, diag):

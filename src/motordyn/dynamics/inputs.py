@@ -39,6 +39,15 @@ def all_finite(*xs):
     return math.isfinite(total) or all(np.isfinite(x).all() for x in xs)
 
 
+def _small_finite(xs):
+    """:func:`all_finite` for small arrays, on Python floats: one sum, entry by entry only
+    where the sum is not finite (a NaN or inf, or finite entries whose sum overflows)."""
+    total = 0.0
+    for x in xs:
+        total += sum(x.ravel().tolist())
+    return math.isfinite(total) or all(all(map(math.isfinite, x.ravel().tolist())) for x in xs)
+
+
 def _real_array(name, x):
     """``x`` as a float array, refusing what is not a real number."""
     if isinstance(x, np.ma.MaskedArray):
@@ -94,6 +103,9 @@ class Validator:
         list of ndarray, shape (B, k), C-contiguous, and the batch size (``None`` when every
         argument was a single state).
         """
+        one = self._one_state(arrays)
+        if one is not None:
+            return one, None
         out, lead, small = [], None, True
         for name, x in arrays.items():
             k = self.nq if name[0] == "q" else self.nv
@@ -107,7 +119,7 @@ class Validator:
                 lead = a.shape[0]
             small = small and a.size <= _SMALL
             out.append(a)
-        finite = all(all(map(math.isfinite, x.ravel().tolist())) for x in out) if small else all_finite(*out)
+        finite = _small_finite(out) if small else all_finite(*out)
         if not finite:                           # one check for all; then name the argument
             name, x = next((nm, x) for nm, x in zip(arrays, out) if not np.all(np.isfinite(x)))
             bad = np.argwhere(~np.isfinite(x))[0]
@@ -121,8 +133,34 @@ class Validator:
             out = [self._unit(nm, x) if nm[0] == "q" else x for nm, x in zip(arrays, out)]
         return out, lead
 
+    def _one_state(self, arrays):
+        """The fast path of one state: every argument a finite float64 ndarray of shape (k,).
+
+        Returns the (1, k) views, or ``None`` where any argument is something else (then the
+        general path converts it, or names what is wrong).
+        """
+        total = 0.0
+        for name, x in arrays.items():
+            if (type(x) is not np.ndarray or x.ndim != 1 or x.dtype.char != "d"
+                    or x.shape[0] != (self.nq if name[0] == "q" else self.nv)):
+                return None
+            total += sum(x.tolist())
+        if not math.isfinite(total):                  # a NaN or inf, or an overflowing sum
+            return None
+        out = [x[None] for x in arrays.values()]
+        if self.quat.size:
+            out = [self._unit(nm, x) if nm[0] == "q" else x for nm, x in zip(arrays, out)]
+        return out
+
     def _unit(self, name, q):
         """Normalize the quaternion blocks of ``q``, refusing ones that are not unit."""
+        if len(q) == 1:                               # one state: on Python floats (µs less)
+            row = q[0].tolist()
+            norms = [math.sqrt(sum(row[i] * row[i] for i in blk)) for blk in self.quat.tolist()]
+            if all(abs(n - 1.0) <= QUATERNION_TOLERANCE for n in norms):
+                for blk, n in zip(self.quat.tolist(), norms):
+                    row[blk[0]:blk[0] + 4] = [row[i] / n for i in blk]
+                return np.array([row])
         norms = np.linalg.norm(q[:, self.quat], axis=-1)                    # (B, k)
         off = np.abs(norms - 1.0) > QUATERNION_TOLERANCE
         if off.any():
