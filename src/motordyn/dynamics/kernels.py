@@ -11,7 +11,8 @@ velocities are ``v_c = G v`` with ``G`` one nonzero per row (``v_c = g_c v_{k_c}
 joints) and joint-space terms are reduced by it (``τ = Gᵀ τ_col``, ``M = Gᵀ M_col G``).
 The robot's constant arrays travel as one :class:`Robot` tuple.  Every kernel is tested
 equal to the reference to 1e-12 relative.  Batch drivers come twice: serial (small
-batches, low latency) and ``prange``-parallel.
+batches, low latency) and ``prange``-parallel; those of ``τ`` and ``M`` run the recursion on
+blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.kernels_simd`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, a
                                                copy_into, dot6, gp, group_motor, inertia_matrix,
                                                line_motor, matvec6, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
+from motordyn.dynamics.kernels_simd import DRIVERS as SIMD_DRIVERS
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
 #: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
@@ -176,12 +178,6 @@ def rnea_from(L, h, Io, vc, ac, rb, tau):
     zero(tau)
     for c in range(L.shape[0]):
         add_col(tau, c, dot6(f[rb.cbody[c]], L[c]), rb)                     # Eq. 51
-
-
-@njit(**JIT)
-def rnea1(q, Em, v, a, rb, tau):
-    L, h, Io = kinematics(q, Em, rb)
-    rnea_from(L, h, Io, columns(v, rb), columns(a, rb), rb, tau)
 
 
 @njit(inline="always", **JIT)
@@ -337,14 +333,6 @@ def energies1(q, Em, v, rb, T, V):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def rnea(Q, Em, V, A, rb, out):
-        for b in prange(Q.shape[0]):
-            rnea1(Q[b], Em[b], V[b], A[b], rb, out[b])
-
-    def mass_matrix(Q, Em, rb, out):
-        for b in prange(Q.shape[0]):
-            mass1(Q[b], Em[b], rb, out[b])
-
     def coriolis(Q, Em, V, rb, out):
         for b in prange(Q.shape[0]):
             coriolis1(Q[b], Em[b], V[b], rb, out[b])
@@ -369,7 +357,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
-    fns = dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, forward=forward,
+    fns = dict(SIMD_DRIVERS, coriolis=coriolis, forward=forward,          # τ, M: batch-SIMD blocks
                mass_solve=mass_solve, hamilton=hamilton, momenta=momenta, energies=energies)
     tag = _source_tag()
     return ({k: njit(cache=CACHE, **JIT)(_renamed(f, "_" + tag)) for k, f in fns.items()},
@@ -378,14 +366,14 @@ def _drivers():
 
 
 def _source_tag():
-    """A digest of the kernels' two source files.
+    """A digest of the kernels' source files.
 
     numba checks a cached function against its own file only; the drivers carry this
     digest in their names so that an edit of :mod:`~motordyn.dynamics.kernels_algebra`
     also misses the cache.
     """
     h = hashlib.sha1()
-    for name in ("kernels.py", "kernels_algebra.py"):
+    for name in ("kernels.py", "kernels_algebra.py", "kernels_simd.py"):
         h.update((Path(__file__).parent / name).read_bytes())
     return h.hexdigest()[:12]
 

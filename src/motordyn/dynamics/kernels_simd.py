@@ -1,0 +1,298 @@
+"""Batch-SIMD drivers of ``τ`` and ``M``: the recursion of :mod:`motordyn.dynamics.kernels` on
+blocks of states, structure of arrays, the state the innermost, contiguous axis.
+
+A block of up to :data:`WIDTH` states is copied in as ``(k, W)`` arrays; every step of the
+recursion is then a loop over the block's states of the same scalar formula (the ``*_at``
+functions below, one lane ``w`` each), which the compiler turns into packed vector
+instructions over states (``benchmarks/bench_batch_api.py`` greps the assembly).  The
+formulas are those of :mod:`motordyn.dynamics.kernels_algebra` (Eqs. 7-21 of the article);
+joint motors of ball, floating, planar and precomputed joints are built per state by
+:func:`~motordyn.dynamics.kernels_algebra.group_motor` (one or a few joints a robot).
+Tested equal to the numpy reference to 1e-12 (``tests/test_fast.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
+
+#: states per block (a multiple of the 8 doubles of an AVX-512 register)
+WIDTH = 32
+
+
+# ------------------------------------------------------------------ one lane of the algebra
+@njit(inline="always", **JIT)
+def gp_at(A, B, out, w):
+    """Lane ``w`` of the geometric product of even multivectors ``(8, W)``."""
+    a0, a1, a2, a3, ad1, ad2, ad3, ad0 = A[0, w], A[1, w], A[2, w], A[3, w], A[4, w], A[5, w], A[6, w], A[7, w]
+    b0, b1, b2, b3, bd1, bd2, bd3, bd0 = B[0, w], B[1, w], B[2, w], B[3, w], B[4, w], B[5, w], B[6, w], B[7, w]
+    out[0, w] = a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3
+    out[1, w] = a0 * b1 + b0 * a1 - (a2 * b3 - a3 * b2)
+    out[2, w] = a0 * b2 + b0 * a2 - (a3 * b1 - a1 * b3)
+    out[3, w] = a0 * b3 + b0 * a3 - (a1 * b2 - a2 * b1)
+    out[7, w] = (a0 * bd0 - a1 * bd1 - a2 * bd2 - a3 * bd3) + (ad0 * b0 - ad1 * b1 - ad2 * b2 - ad3 * b3)
+    out[4, w] = (a0 * bd1 + bd0 * a1 - (a2 * bd3 - a3 * bd2)) + (ad0 * b1 + b0 * ad1 - (ad2 * b3 - ad3 * b2))
+    out[5, w] = (a0 * bd2 + bd0 * a2 - (a3 * bd1 - a1 * bd3)) + (ad0 * b2 + b0 * ad2 - (ad3 * b1 - ad1 * b3))
+    out[6, w] = (a0 * bd3 + bd0 * a3 - (a1 * bd2 - a2 * bd1)) + (ad0 * b3 + b0 * ad3 - (ad1 * b2 - ad2 * b1))
+
+
+@njit(inline="always", **JIT)
+def place_at(D, R, t, w):
+    """Lane ``w`` of the rotation ``R`` (3, 3, W) and translation ``t`` (3, W) of ``D = T R``."""
+    a0, x, y, z = D[0, w], -D[1, w], -D[2, w], -D[3, w]
+    R[0, 0, w] = 1 - 2 * (y * y + z * z)
+    R[0, 1, w] = 2 * (x * y - z * a0)
+    R[0, 2, w] = 2 * (x * z + y * a0)
+    R[1, 0, w] = 2 * (x * y + z * a0)
+    R[1, 1, w] = 1 - 2 * (x * x + z * z)
+    R[1, 2, w] = 2 * (y * z - x * a0)
+    R[2, 0, w] = 2 * (x * z - y * a0)
+    R[2, 1, w] = 2 * (y * z + x * a0)
+    R[2, 2, w] = 1 - 2 * (x * x + y * y)
+    a1, a2, a3, d1, d2, d3, d0 = D[1, w], D[2, w], D[3, w], D[4, w], D[5, w], D[6, w], D[7, w]
+    t[0, w] = -2 * (a0 * d1 - d0 * a1 + d2 * a3 - d3 * a2)
+    t[1, w] = -2 * (a0 * d2 - d0 * a2 + d3 * a1 - d1 * a3)
+    t[2, w] = -2 * (a0 * d3 - d0 * a3 + d1 * a2 - d2 * a1)
+
+
+@njit(inline="always", **JIT)
+def line_at(R, t, L0, out, w):
+    """Lane ``w`` of ``D L0 D̃ = [R ω; R v + t × R ω]`` (Eq. 17), ``L0`` a constant 6-vector."""
+    for r in range(3):
+        out[r, w] = R[r, 0, w] * L0[0] + R[r, 1, w] * L0[1] + R[r, 2, w] * L0[2]
+        out[3 + r, w] = R[r, 0, w] * L0[3] + R[r, 1, w] * L0[4] + R[r, 2, w] * L0[5]
+    out[3, w] += t[1, w] * out[2, w] - t[2, w] * out[1, w]
+    out[4, w] += t[2, w] * out[0, w] - t[0, w] * out[2, w]
+    out[5, w] += t[0, w] * out[1, w] - t[1, w] * out[0, w]
+
+
+@njit(inline="always", **JIT)
+def inertia_at(m, com, Ic, R, t, h, Io, w):
+    """Lane ``w`` of ``h = m c`` and ``I_o = R I_c Rᵀ + m ([c]×)ᵀ[c]×`` of a moved body."""
+    c0 = R[0, 0, w] * com[0] + R[0, 1, w] * com[1] + R[0, 2, w] * com[2] + t[0, w]
+    c1 = R[1, 0, w] * com[0] + R[1, 1, w] * com[1] + R[1, 2, w] * com[2] + t[1, w]
+    c2 = R[2, 0, w] * com[0] + R[2, 1, w] * com[1] + R[2, 2, w] * com[2] + t[2, w]
+    c = (c0, c1, c2)
+    h[0, w], h[1, w], h[2, w] = m * c0, m * c1, m * c2
+    cc = c0 * c0 + c1 * c1 + c2 * c2
+    for r in range(3):
+        a0 = R[r, 0, w] * Ic[0, 0] + R[r, 1, w] * Ic[1, 0] + R[r, 2, w] * Ic[2, 0]
+        a1 = R[r, 0, w] * Ic[0, 1] + R[r, 1, w] * Ic[1, 1] + R[r, 2, w] * Ic[2, 1]
+        a2 = R[r, 0, w] * Ic[0, 2] + R[r, 1, w] * Ic[1, 2] + R[r, 2, w] * Ic[2, 2]
+        for k in range(r, 3):
+            Io[r, k, w] = a0 * R[k, 0, w] + a1 * R[k, 1, w] + a2 * R[k, 2, w] - m * c[r] * c[k]
+        Io[r, r, w] += m * cc
+    for r in range(3):
+        for k in range(r):
+            Io[r, k, w] = Io[k, r, w]
+
+
+@njit(inline="always", **JIT)
+def bracket_at(a, b, out, w):
+    """Lane ``w`` of ``[a, b]`` (Eq. 20)."""
+    out[0, w] = a[1, w] * b[2, w] - a[2, w] * b[1, w]
+    out[1, w] = a[2, w] * b[0, w] - a[0, w] * b[2, w]
+    out[2, w] = a[0, w] * b[1, w] - a[1, w] * b[0, w]
+    out[3, w] = (a[4, w] * b[2, w] - a[5, w] * b[1, w]) + (a[1, w] * b[5, w] - a[2, w] * b[4, w])
+    out[4, w] = (a[5, w] * b[0, w] - a[3, w] * b[2, w]) + (a[2, w] * b[3, w] - a[0, w] * b[5, w])
+    out[5, w] = (a[3, w] * b[1, w] - a[4, w] * b[0, w]) + (a[0, w] * b[4, w] - a[1, w] * b[3, w])
+
+
+@njit(inline="always", **JIT)
+def cobracket_add_at(s, x, out, w):
+    """Lane ``w`` of ``out += {s, x}`` (Eq. 21)."""
+    out[0, w] += (s[1, w] * x[2, w] - s[2, w] * x[1, w]) + (s[4, w] * x[5, w] - s[5, w] * x[4, w])
+    out[1, w] += (s[2, w] * x[0, w] - s[0, w] * x[2, w]) + (s[5, w] * x[3, w] - s[3, w] * x[5, w])
+    out[2, w] += (s[0, w] * x[1, w] - s[1, w] * x[0, w]) + (s[3, w] * x[4, w] - s[4, w] * x[3, w])
+    out[3, w] += s[1, w] * x[5, w] - s[2, w] * x[4, w]
+    out[4, w] += s[2, w] * x[3, w] - s[0, w] * x[5, w]
+    out[5, w] += s[0, w] * x[4, w] - s[1, w] * x[3, w]
+
+
+@njit(inline="always", **JIT)
+def apply_N_at(m, h, Io, s, out, w):
+    """Lane ``w`` of ``N s = [I_o ω + h × v; m v - h × ω]`` (Eq. 11), ``m`` a constant."""
+    for r in range(3):
+        out[r, w] = Io[r, 0, w] * s[0, w] + Io[r, 1, w] * s[1, w] + Io[r, 2, w] * s[2, w]
+    out[0, w] += h[1, w] * s[5, w] - h[2, w] * s[4, w]
+    out[1, w] += h[2, w] * s[3, w] - h[0, w] * s[5, w]
+    out[2, w] += h[0, w] * s[4, w] - h[1, w] * s[3, w]
+    out[3, w] = m * s[3, w] - (h[1, w] * s[2, w] - h[2, w] * s[1, w])
+    out[4, w] = m * s[4, w] - (h[2, w] * s[0, w] - h[0, w] * s[2, w])
+    out[5, w] = m * s[5, w] - (h[0, w] * s[1, w] - h[1, w] * s[0, w])
+
+
+@njit(inline="always", **JIT)
+def dot6_at(a, b, w):
+    return (a[0, w] * b[0, w] + a[1, w] * b[1, w] + a[2, w] * b[2, w]
+            + a[3, w] * b[3, w] + a[4, w] * b[4, w] + a[5, w] * b[5, w])
+
+
+# ------------------------------------------------------------------ one block
+@njit(inline="always", **JIT)
+def kinematics_block(Q, Em, rb, b0, nw, L, h, Io):
+    """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``."""
+    nb = rb.parent.shape[0]
+    D, E = np.empty((nb, 8, WIDTH)), np.empty((8, WIDTH))
+    R, t = np.empty((3, 3, WIDTH)), np.empty((3, WIDTH))
+    e8, T, Qs = np.empty(8), np.empty(8), np.empty(8)
+    for i in range(nb):
+        c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
+        if kind == TURN or kind == SLIDE:                  # exp(-½ θ L0), Eq. 9
+            L0, mu, off, iq = rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i]
+            for w in range(nw):
+                th = mu * Q[b0 + w, iq] + off
+                cs, sn = (np.cos(0.5 * th), np.sin(0.5 * th)) if kind == TURN else (1.0, 0.5 * th)
+                E[0, w], E[7, w] = cs, 0.0
+                for k in range(6):
+                    E[1 + k, w] = -sn * L0[k]
+        else:                                              # group joints: one state at a time
+            for w in range(nw):
+                if kind == MOTOR:
+                    e8[:] = Em[b0 + w, rb.motor[i]]
+                else:
+                    group_motor(kind, Q[b0 + w], rb.jq[i], rb.frames[i], T, Qs, e8)
+                for k in range(8):
+                    E[k, w] = e8[k]
+        Di = D[i]
+        if p < 0:
+            for k in range(8):
+                for w in range(nw):
+                    Di[k, w] = E[k, w]
+        else:
+            Dp = D[p]
+            for w in range(nw):
+                gp_at(Dp, E, Di, w)                        # oD_i = oD_λ(i) E_i (Eq. 7)
+        for w in range(nw):
+            place_at(Di, R, t, w)
+        for c in range(c0, rb.cstart[i + 1]):
+            Lc, S = L[c], rb.screws[c]
+            for w in range(nw):
+                line_at(R, t, S, Lc, w)
+        hi, Ioi, m, com, Ic = h[i], Io[i], rb.mass[i], rb.com[i], rb.Ic[i]
+        for w in range(nw):
+            inertia_at(m, com, Ic, R, t, hi, Ioi, w)
+
+
+@njit(inline="always", **JIT)
+def columns_block(V, rb, b0, nw, out):
+    """``out[c, w] = (G v_{b0+w})_c``."""
+    for c in range(out.shape[0]):
+        g, k = rb.gm[c], rb.gi[c]
+        for w in range(nw):
+            out[c, w] = g * V[b0 + w, k]
+
+
+@njit(inline="always", **JIT)
+def rnea_block(Q, Em, V, A, rb, b0, nw, out):
+    """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
+    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
+    vc, ac = np.empty((nc, WIDTH)), np.empty((nc, WIDTH))
+    columns_block(V, rb, b0, nw, vc)
+    columns_block(A, rb, b0, nw, ac)
+    s, sd, f = np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH))
+    P, br = np.empty((6, WIDTH)), np.empty((6, WIDTH))
+    for i in range(nb):
+        p = rb.parent[i]
+        si, sdi, fi, hi, Ioi, m = s[i], sd[i], f[i], h[i], Io[i], rb.mass[i]
+        for k in range(6):
+            for w in range(nw):
+                si[k, w] = s[p, k, w] if p >= 0 else 0.0
+                sdi[k, w] = sd[p, k, w] if p >= 0 else -rb.Gr[k]
+                P[k, w] = 0.0
+        for c in range(rb.cstart[i], rb.cstart[i + 1]):
+            Lc = L[c]
+            for k in range(6):
+                for w in range(nw):
+                    si[k, w] += vc[c, w] * Lc[k, w]                         # Eq. 47
+                    sdi[k, w] += ac[c, w] * Lc[k, w]
+                    P[k, w] += vc[c, w] * Lc[k, w]
+        for w in range(nw):
+            bracket_at(si, P, br, w)                    # Eq. 48: Σ_c v_c L̇_c = [s_j, Σ_c v_c L_c]
+            for k in range(6):
+                sdi[k, w] += br[k, w]
+            apply_N_at(m, hi, Ioi, si, P, w)                                # Eq. 49
+            apply_N_at(m, hi, Ioi, sdi, fi, w)
+            cobracket_add_at(si, P, fi, w)                                  # Eq. 44
+    for i in range(nb - 1, -1, -1):
+        p = rb.parent[i]
+        if p >= 0:
+            for k in range(6):
+                for w in range(nw):
+                    f[p, k, w] += f[i, k, w]                                # Eq. 46
+    for w in range(nw):
+        out[b0 + w, :] = 0.0
+    for c in range(nc):
+        fj, Lc, g, k = f[rb.cbody[c]], L[c], rb.gm[c], rb.gi[c]
+        for w in range(nw):
+            out[b0 + w, k] += g * dot6_at(fj, Lc, w)                        # Eq. 51
+
+
+@njit(inline="always", **JIT)
+def mass_block(Q, Em, rb, mc, b0, nw, out):
+    """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.kernels.mass_from`).
+
+    ``mc`` are the subtree masses (constant); the composite first moments and inertias
+    are summed here, per state.
+    """
+    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
+    for i in range(nb - 1, -1, -1):                   # composite inertias N^c, in place
+        p = rb.parent[i]
+        if p >= 0:
+            for r in range(3):
+                for w in range(nw):
+                    h[p, r, w] += h[i, r, w]
+                for k in range(3):
+                    for w in range(nw):
+                        Io[p, r, k, w] += Io[i, r, k, w]
+    F, x = np.empty((6, WIDTH)), np.empty(WIDTH)
+    for w in range(nw):
+        out[b0 + w] = 0.0
+    for b in range(nc):
+        j, Lb = rb.cbody[b], L[b]
+        hj, Ioj, m, gb, kb = h[j], Io[j], mc[j], rb.gm[b], rb.gi[b]
+        for w in range(nw):
+            apply_N_at(m, hj, Ioj, Lb, F, w)
+        i = j
+        while i >= 0:                                 # body(a) ⪯ body(b) = j
+            for a in range(rb.cstart[i], min(rb.cstart[i + 1], b + 1)):
+                La, g, ka = L[a], rb.gm[a] * gb, rb.gi[a]
+                for w in range(nw):
+                    x[w] = g * dot6_at(La, F, w)
+                for w in range(nw):
+                    out[b0 + w, ka, kb] += x[w]
+                if a != b:
+                    for w in range(nw):
+                        out[b0 + w, kb, ka] += x[w]
+            i = rb.parent[i]
+
+
+def _drivers():
+    """``rnea`` and ``mass_matrix`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
+    def rnea(Q, Em, V, A, rb, out):
+        B = Q.shape[0]
+        for k in prange((B + WIDTH - 1) // WIDTH):
+            b0 = k * WIDTH
+            rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out)
+
+    def mass_matrix(Q, Em, rb, out):
+        B = Q.shape[0]
+        mc = rb.mass.copy()
+        for i in range(mc.shape[0] - 1, -1, -1):
+            if rb.parent[i] >= 0:
+                mc[rb.parent[i]] += mc[i]
+        for k in prange((B + WIDTH - 1) // WIDTH):
+            b0 = k * WIDTH
+            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out)
+
+    return dict(rnea=rnea, mass_matrix=mass_matrix)
+
+
+#: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)
+DRIVERS = _drivers()
