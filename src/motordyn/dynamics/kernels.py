@@ -11,7 +11,7 @@ velocities are ``v_c = G v`` with ``G`` one nonzero per row (``v_c = g_c v_{k_c}
 joints) and joint-space terms are reduced by it (``τ = Gᵀ τ_col``, ``M = Gᵀ M_col G``).
 The robot's constant arrays travel as one :class:`Robot` tuple.  Every kernel is tested
 equal to the reference to 1e-12 relative.  Batch drivers come twice: serial (small
-batches, low latency) and ``prange``-parallel; those of ``τ`` and ``M`` run the recursion on
+batches, low latency) and ``prange``-parallel; those of ``τ``, ``M`` and ``C`` run the recursion on
 blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.kernels_simd`).
 """
 
@@ -27,8 +27,8 @@ from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, add_into, add_into2,
                                                apply_N, bracket, cholesky_solve, cobracket_add,
-                                               copy_into, dot6, gp, group_motor, inertia_matrix,
-                                               line_motor, matvec6, moved_inertia, moved_line,
+                                               copy_into, dot6, gp, group_motor,
+                                               line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
 from motordyn.dynamics.kernels_simd import DRIVERS as SIMD_DRIVERS
 
@@ -205,61 +205,6 @@ def mass1(q, Em, rb, M):
 
 
 @njit(**JIT)
-def coriolis1(q, Em, v, rb, C):
-    """Christoffel-consistent ``C``: ``C_ab = L_a · (N^c_k L̇_b + B^c_k L_b)``, ``k`` the outer body.
-
-    ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})``, ``L̇_b = [s_j, L_b]``
-    (``docs/dynamics.md``); reduced by G.
-    """
-    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = kinematics(q, Em, rb)
-    s = twists(columns(v, rb), rb, L)
-    Nc, Bc = np.empty((nb, 6, 6)), np.empty((nb, 6, 6))
-    e, x, y, u, P = np.zeros(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
-    for k in range(nb):
-        inertia_matrix(rb.mass[k], h[k], Io[k], Nc[k])
-        apply_N(rb.mass[k], h[k], Io[k], s[k], P)
-        for c in range(6):                     # column c of B_k, applied to the unit vector e_c
-            zero(e)
-            e[c] = 1.0
-            zero(x)
-            cobracket_add(s[k], Nc[k, :, c], x)                 # {s, N e}
-            bracket(s[k], e, u)
-            apply_N(rb.mass[k], h[k], Io[k], u, y)             # N [s, e]
-            cobracket_add(e, P, x)                             # {e, N s}
-            for r in range(6):
-                Bc[k, r, c] = 0.5 * (x[r] - y[r])
-    for i in range(nb - 1, -1, -1):
-        p = rb.parent[i]
-        if p >= 0:
-            add_into2(Nc[p], Nc[i])
-            add_into2(Bc[p], Bc[i])
-    Ld = np.empty((nc, 6))
-    for c in range(nc):
-        bracket(s[rb.cbody[c]], L[c], Ld[c])                   # L̇_c = [s_j, L_c]
-    X = col_matrix(C, rb)
-    for b in range(nc):                                        # body(a) ⪯ body(b) = j
-        j = rb.cbody[b]
-        matvec6(Nc[j], Ld[b], x, False)
-        matvec6(Bc[j], L[b], y, False)
-        i = j
-        while i >= 0:
-            for a in range(rb.cstart[i], rb.cstart[i + 1]):
-                X[a, b] = dot6(L[a], x) + dot6(L[a], y)
-            i = rb.parent[i]
-    for a in range(nc):                                        # body(b) ≺ body(a) = i
-        i = rb.cbody[a]
-        matvec6(Nc[i], L[a], x, True)
-        matvec6(Bc[i], L[a], y, True)
-        j = rb.parent[i]
-        while j >= 0:
-            for b in range(rb.cstart[j], rb.cstart[j + 1]):
-                X[a, b] = dot6(x, Ld[b]) + dot6(y, L[b])
-            j = rb.parent[j]
-    reduce_mat(X, rb, C)
-
-
-@njit(**JIT)
 def forward1(q, Em, v, tau, rb, qdd):
     """``q̈ = M⁻¹ (τ - C q̇ - g)`` by Cholesky; returns the factor's diagonal range."""
     n = tau.shape[0]
@@ -333,10 +278,6 @@ def energies1(q, Em, v, rb, T, V):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def coriolis(Q, Em, V, rb, out):
-        for b in prange(Q.shape[0]):
-            coriolis1(Q[b], Em[b], V[b], rb, out[b])
-
     def forward(Q, Em, V, Tau, rb, out, diag):
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = forward1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
@@ -357,7 +298,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
-    fns = dict(SIMD_DRIVERS, coriolis=coriolis, forward=forward,          # τ, M: batch-SIMD blocks
+    fns = dict(SIMD_DRIVERS, forward=forward,                 # τ, M, C: batch-SIMD blocks
                mass_solve=mass_solve, hamilton=hamilton, momenta=momenta, energies=energies)
     tag = _source_tag()
     return ({k: njit(cache=CACHE, **JIT)(_renamed(f, "_" + tag)) for k, f in fns.items()},

@@ -1,4 +1,4 @@
-"""Batch-SIMD drivers of ``τ`` and ``M``: the recursion of :mod:`motordyn.dynamics.kernels` on
+"""Batch-SIMD drivers of ``τ``, ``M`` and the Coriolis matrix: the recursion of :mod:`motordyn.dynamics.kernels` on
 blocks of states, structure of arrays, the state the innermost, contiguous axis.
 
 A block of up to :data:`WIDTH` states is copied in as ``(k, W)`` arrays; every step of the
@@ -242,15 +242,7 @@ def mass_block(Q, Em, rb, mc, b0, nw, out):
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    for i in range(nb - 1, -1, -1):                   # composite inertias N^c, in place
-        p = rb.parent[i]
-        if p >= 0:
-            for r in range(3):
-                for w in range(nw):
-                    h[p, r, w] += h[i, r, w]
-                for k in range(3):
-                    for w in range(nw):
-                        Io[p, r, k, w] += Io[i, r, k, w]
+    composite_block(rb, nw, h, Io)                    # composite inertias N^c, in place
     F, x = np.empty((6, WIDTH)), np.empty(WIDTH)
     for w in range(nw):
         out[b0 + w] = 0.0
@@ -273,8 +265,125 @@ def mass_block(Q, Em, rb, mc, b0, nw, out):
             i = rb.parent[i]
 
 
+@njit(inline="always", **JIT)
+def composite_block(rb, nw, h, Io):
+    """Composite first moments and inertias ``(h^c, I_o^c)``, summed over subtrees in place."""
+    for i in range(rb.parent.shape[0] - 1, -1, -1):
+        p = rb.parent[i]
+        if p >= 0:
+            for r in range(3):
+                for w in range(nw):
+                    h[p, r, w] += h[i, r, w]
+                for k in range(3):
+                    for w in range(nw):
+                        Io[p, r, k, w] += Io[i, r, k, w]
+
+
+@njit(inline="always", **JIT)
+def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
+    """Christoffel ``C`` of states ``b0 …`` into ``out`` (the Christoffel-consistent form of ``docs/dynamics.md``).
+
+    ``C_ab = L_a · (N^c_k L̇_b + B^c_k L_b)``, ``k`` the outer body, ``L̇_b = [s_j, L_b]``,
+    ``B_k = ½ ({s_k, N_k ·} - N_k [s_k, ·] + {·, N_k s_k})``; ``N`` is symmetric, so
+    ``N^c`` acts by its composite ``(m^c, h^c, I_o^c)`` (``mc`` constant).
+    """
+    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
+    vc, s = np.empty((nc, WIDTH)), np.empty((nb, 6, WIDTH))
+    columns_block(V, rb, b0, nw, vc)
+    for i in range(nb):                                               # Eq. 47
+        p, si = rb.parent[i], s[i]
+        for k in range(6):
+            for w in range(nw):
+                si[k, w] = s[p, k, w] if p >= 0 else 0.0
+        for c in range(rb.cstart[i], rb.cstart[i + 1]):
+            for k in range(6):
+                for w in range(nw):
+                    si[k, w] += vc[c, w] * L[c, k, w]
+    Bc = np.empty((nb, 6, 6, WIDTH))
+    e, x, y, u, P, Ne = (np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)),
+                         np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)))
+    for k in range(nb):
+        sk, hk, Iok, m, Bk = s[k], h[k], Io[k], rb.mass[k], Bc[k]
+        for w in range(nw):
+            apply_N_at(m, hk, Iok, sk, P, w)
+        for c in range(6):                     # column c of B_k, applied to the unit vector e_c
+            for w in range(nw):
+                for r in range(6):
+                    e[r, w], x[r, w] = 0.0, 0.0
+                e[c, w] = 1.0
+                apply_N_at(m, hk, Iok, e, Ne, w)
+                cobracket_add_at(sk, Ne, x, w)                          # {s, N e}
+                bracket_at(sk, e, u, w)
+                apply_N_at(m, hk, Iok, u, y, w)                         # N [s, e]
+                cobracket_add_at(e, P, x, w)                            # {e, N s}
+                for r in range(6):
+                    Bk[r, c, w] = 0.5 * (x[r, w] - y[r, w])
+    composite_block(rb, nw, h, Io)
+    for i in range(nb - 1, -1, -1):
+        p = rb.parent[i]
+        if p >= 0:
+            for r in range(6):
+                for c in range(6):
+                    for w in range(nw):
+                        Bc[p, r, c, w] += Bc[i, r, c, w]
+    Ld = np.empty((nc, 6, WIDTH))
+    for c in range(nc):
+        sj, Lc, Ldc = s[rb.cbody[c]], L[c], Ld[c]
+        for w in range(nw):
+            bracket_at(sj, Lc, Ldc, w)                                  # L̇_c = [s_j, L_c]
+    for w in range(nw):
+        out[b0 + w] = 0.0
+    z = np.empty(WIDTH)
+    for b in range(nc):                                        # body(a) ⪯ body(b) = j
+        j, Lb = rb.cbody[b], L[b]
+        Bj, gb, kb = Bc[j], rb.gm[b], rb.gi[b]
+        for w in range(nw):
+            apply_N_at(mc[j], h[j], Io[j], Ld[b], x, w)
+            for r in range(6):
+                y[r, w] = (Bj[r, 0, w] * Lb[0, w] + Bj[r, 1, w] * Lb[1, w] + Bj[r, 2, w] * Lb[2, w]
+                           + Bj[r, 3, w] * Lb[3, w] + Bj[r, 4, w] * Lb[4, w] + Bj[r, 5, w] * Lb[5, w])
+        i = j
+        while i >= 0:
+            for a in range(rb.cstart[i], rb.cstart[i + 1]):
+                La, g, ka = L[a], rb.gm[a] * gb, rb.gi[a]
+                for w in range(nw):
+                    z[w] = g * (dot6_at(La, x, w) + dot6_at(La, y, w))
+                for w in range(nw):
+                    out[b0 + w, ka, kb] += z[w]
+            i = rb.parent[i]
+    for a in range(nc):                                        # body(b) ≺ body(a) = i
+        i, La = rb.cbody[a], L[a]
+        Bi, ga, ka = Bc[i], rb.gm[a], rb.gi[a]
+        for w in range(nw):
+            apply_N_at(mc[i], h[i], Io[i], La, x, w)
+            for c in range(6):
+                y[c, w] = (Bi[0, c, w] * La[0, w] + Bi[1, c, w] * La[1, w] + Bi[2, c, w] * La[2, w]
+                           + Bi[3, c, w] * La[3, w] + Bi[4, c, w] * La[4, w] + Bi[5, c, w] * La[5, w])
+        j = rb.parent[i]
+        while j >= 0:
+            for b in range(rb.cstart[j], rb.cstart[j + 1]):
+                g, kb = ga * rb.gm[b], rb.gi[b]
+                for w in range(nw):
+                    z[w] = g * (dot6_at(x, Ld[b], w) + dot6_at(y, L[b], w))
+                for w in range(nw):
+                    out[b0 + w, ka, kb] += z[w]
+            j = rb.parent[j]
+
+
+@njit(inline="always", **JIT)
+def subtree_masses(rb):
+    """``m^c`` of every body: the masses of its subtree (constant)."""
+    mc = rb.mass.copy()
+    for i in range(mc.shape[0] - 1, -1, -1):
+        if rb.parent[i] >= 0:
+            mc[rb.parent[i]] += mc[i]
+    return mc
+
+
 def _drivers():
-    """``rnea`` and ``mass_matrix`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
+    """``rnea``, ``mass_matrix`` and ``coriolis`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
     def rnea(Q, Em, V, A, rb, out):
         B = Q.shape[0]
         for k in prange((B + WIDTH - 1) // WIDTH):
@@ -282,16 +391,18 @@ def _drivers():
             rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out)
 
     def mass_matrix(Q, Em, rb, out):
-        B = Q.shape[0]
-        mc = rb.mass.copy()
-        for i in range(mc.shape[0] - 1, -1, -1):
-            if rb.parent[i] >= 0:
-                mc[rb.parent[i]] += mc[i]
+        B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
             mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out)
 
-    return dict(rnea=rnea, mass_matrix=mass_matrix)
+    def coriolis(Q, Em, V, rb, out):
+        B, mc = Q.shape[0], subtree_masses(rb)
+        for k in prange((B + WIDTH - 1) // WIDTH):
+            b0 = k * WIDTH
+            coriolis_block(Q, Em, V, rb, mc, b0, min(WIDTH, B - b0), out)
+
+    return dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis)
 
 
 #: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)
