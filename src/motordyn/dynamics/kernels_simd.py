@@ -135,8 +135,8 @@ def dot6_at(a, b, w):
 def kinematics_block(Q, Em, rb, b0, nw, L, h, Io):
     """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``."""
     nb = rb.parent.shape[0]
-    D, E = np.empty((nb, 8, nw)), np.empty((8, nw))
-    R, t = np.empty((3, 3, nw)), np.empty((3, nw))
+    D, E = np.empty((nb, 8, WIDTH)), np.empty((8, WIDTH))
+    R, t = np.empty((3, 3, WIDTH)), np.empty((3, WIDTH))
     e8, T, Qs = np.empty(8), np.empty(8), np.empty(8)
     for i in range(nb):
         c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
@@ -189,13 +189,13 @@ def columns_block(V, rb, b0, nw, out):
 def rnea_block(Q, Em, V, A, rb, b0, nw, out):
     """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, nw)), np.empty((nb, 3, nw)), np.empty((nb, 3, 3, nw))
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    vc, ac = np.empty((nc, nw)), np.empty((nc, nw))
+    vc, ac = np.empty((nc, WIDTH)), np.empty((nc, WIDTH))
     columns_block(V, rb, b0, nw, vc)
     columns_block(A, rb, b0, nw, ac)
-    s, sd, f = np.empty((nb, 6, nw)), np.empty((nb, 6, nw)), np.empty((nb, 6, nw))
-    P, br = np.empty((6, nw)), np.empty((6, nw))
+    s, sd, f = np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH))
+    P, br = np.empty((6, WIDTH)), np.empty((6, WIDTH))
     for i in range(nb):
         p = rb.parent[i]
         si, sdi, fi, hi, Ioi, m = s[i], sd[i], f[i], h[i], Io[i], rb.mass[i]
@@ -240,10 +240,10 @@ def mass_block(Q, Em, rb, mc, b0, nw, out):
     are summed here, per state.
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, nw)), np.empty((nb, 3, nw)), np.empty((nb, 3, 3, nw))
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
     composite_block(rb, nw, h, Io)                    # composite inertias N^c, in place
-    F, x = np.empty((6, nw)), np.empty(nw)
+    F, x = np.empty((6, WIDTH)), np.empty(WIDTH)
     for w in range(nw):
         out[b0 + w] = 0.0
     for b in range(nc):
@@ -288,9 +288,9 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
     ``N^c`` acts by its composite ``(m^c, h^c, I_o^c)`` (``mc`` constant).
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, nw)), np.empty((nb, 3, nw)), np.empty((nb, 3, 3, nw))
+    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    vc, s = np.empty((nc, nw)), np.empty((nb, 6, nw))
+    vc, s = np.empty((nc, WIDTH)), np.empty((nb, 6, WIDTH))
     columns_block(V, rb, b0, nw, vc)
     for i in range(nb):                                               # Eq. 47
         p, si = rb.parent[i], s[i]
@@ -301,9 +301,9 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
             for k in range(6):
                 for w in range(nw):
                     si[k, w] += vc[c, w] * L[c, k, w]
-    Bc = np.empty((nb, 6, 6, nw))
-    e, x, y, u, P, Ne = (np.empty((6, nw)), np.empty((6, nw)), np.empty((6, nw)),
-                         np.empty((6, nw)), np.empty((6, nw)), np.empty((6, nw)))
+    Bc = np.empty((nb, 6, 6, WIDTH))
+    e, x, y, u, P, Ne = (np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)),
+                         np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)))
     for k in range(nb):
         sk, hk, Iok, m, Bk = s[k], h[k], Io[k], rb.mass[k], Bc[k]
         for w in range(nw):
@@ -328,14 +328,14 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
                 for c in range(6):
                     for w in range(nw):
                         Bc[p, r, c, w] += Bc[i, r, c, w]
-    Ld = np.empty((nc, 6, nw))
+    Ld = np.empty((nc, 6, WIDTH))
     for c in range(nc):
         sj, Lc, Ldc = s[rb.cbody[c]], L[c], Ld[c]
         for w in range(nw):
             bracket_at(sj, Lc, Ldc, w)                                  # L̇_c = [s_j, L_c]
     for w in range(nw):
         out[b0 + w] = 0.0
-    z = np.empty(nw)
+    z = np.empty(WIDTH)
     for b in range(nc):                                        # body(a) ⪯ body(b) = j
         j, Lb = rb.cbody[b], L[b]
         Bj, gb, kb = Bc[j], rb.gm[b], rb.gi[b]
