@@ -18,7 +18,10 @@ from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
 
-#: states per block (a multiple of the 8 doubles of an AVX-512 register)
+#: states per block (a multiple of the 8 doubles of an AVX-512 register); the scratch of a
+#: block is sized by this constant even for a shorter last block: with compile-time strides
+#: the compiler vectorizes about four times as many loops (sized by the block's own count
+#: of states, τ and C ran 1.6x slower; ``bench_batch_api.py --asm`` counts them)
 WIDTH = 32
 
 
