@@ -1,7 +1,7 @@
 """The GA kernels against Pinocchio's own batch API and its per-call loop (issue 12), one run.
 
 ``python benchmarks/bench_batch_api.py [--robots ur5 panda solo12 talos] [--repeat 7] [--rss]
-[--asm]``
+[--asm] [--out docs/bench/batch_api.md]``
 
 Per robot, at B = 10⁴ (µs per state, best of ``--repeat``; the GA and Pinocchio calls of one
 row alternate, so a change of load hits both sides of a ratio alike):
@@ -179,42 +179,50 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--rss", action="store_true")
     ap.add_argument("--asm", action="store_true")
+    ap.add_argument("--out", help="also write the markdown report to this file (e.g. docs/bench/batch_api.md)")
     args = ap.parse_args(argv)
+    lines = []
+
+    def emit(text):
+        print(text)
+        lines.append(text)
+
     warnings.simplefilter("ignore")
-    print(f"# {os.cpu_count()} CPUs, numba {numba.__version__} (threading layer after the first "
+    emit(f"{os.cpu_count()} CPUs, numba {numba.__version__} (threading layer after the first "
           f"parallel call), pinocchio {pin.__version__}; load average at start {os.getloadavg()}")
-    print("\n| robot | τ loop | τ API 1T | τ GA 1T | ratio 1T | τ API 2T | τ GA 2T | ratio 2T | "
+    emit("\n| robot | τ loop | τ API 1T | τ GA 1T | ratio 1T | τ API 2T | τ GA 2T | ratio 2T | "
           "M loop | M GA 1T | ratio | M GA 2T | C loop | C GA 1T | ratio | C GA 2T | "
           "fd API 1T | fd GA 1T | ratio | fd API 2T | fd GA 2T | ratio | load |")
-    print("|" + "---|" * 23)
+    emit("|" + "---|" * 23)
     for name in args.robots:
         r = batch_rows(name, args.repeat)
         f = lambda k: f"{r[k]:.3f}" if k in r else "–"                                     # noqa: E731
         q = lambda a, b: f"{r[a] / r[b]:.2f}" if a in r and b in r else "–"               # noqa: E731
-        print(f"| {name} | {f('tau_loop')} | {f('tau_api1')} | {f('tau_ga1')} | **{q('tau_ga1', 'tau_api1')}** | "
+        emit(f"| {name} | {f('tau_loop')} | {f('tau_api1')} | {f('tau_ga1')} | **{q('tau_ga1', 'tau_api1')}** | "
               f"{f('tau_api2')} | {f('tau_ga2')} | **{q('tau_ga2', 'tau_api2')}** | {f('M_loop')} | "
               f"{f('M_ga1')} | **{q('M_ga1', 'M_loop')}** | {f('M_ga2')} | {f('C_loop')} | {f('C_ga1')} | "
               f"**{q('C_ga1', 'C_loop')}** | {f('C_ga2')} | {f('fd_api1')} | {f('fd_ga1')} | "
               f"{q('fd_ga1', 'fd_api1')} | {f('fd_api2')} | {f('fd_ga2')} | {q('fd_ga2', 'fd_api2')} | "
-              f"{os.getloadavg()[0]:.1f} |", flush=True)
-    print(f"\nthreading layer: {numba.threading_layer()}")
-    print("\n| robot | one state | GA (µs) | Pinocchio (µs) | ratio |\n|---|---|---|---|---|")
+              f"{os.getloadavg()[0]:.1f} |")
+    emit(f"\nthreading layer: {numba.threading_layer()}")
+    emit("\n| robot | one state | GA (µs) | Pinocchio (µs) | ratio |\n|---|---|---|---|---|")
     for name in args.robots[:3]:
         for op, (g, p) in one_state(name).items():
-            print(f"| {name} | {op} | {g:.2f} | {p:.2f} | **{g / p:.2f}** |", flush=True)
+            emit(f"| {name} | {op} | {g:.2f} | {p:.2f} | **{g / p:.2f}** |")
     if args.rss:
-        print("\n| ur5, 10⁶ states | peak RSS (GiB) | RSS before (GiB) | ru_maxrss (GiB) | output (GiB) |\n"
-              "|---|---|---|---|---|")
+        emit("\n| ur5, 10⁶ states | peak RSS (GiB) | RSS before (GiB) | ru_maxrss (GiB) | output (GiB) |\n"
+             "|---|---|---|---|---|")
         for op in ("tau", "M", "C"):
             x = {k: v / 2 ** 30 for k, v in peak_rss(op).items()}
-            print(f"| {op} | {x['peak']:.2f} | {x['before']:.2f} | {x['ru_maxrss']:.2f} | {x['output']:.2f} |",
-                  flush=True)
+            emit(f"| {op} | {x['peak']:.2f} | {x['before']:.2f} | {x['ru_maxrss']:.2f} | {x['output']:.2f} |")
     if args.asm:
-        print("\n| serial driver | packed zmm (8 doubles) | packed ymm (4) | packed xmm (2) | scalar sd |\n"
-              "|---|---|---|---|---|")
+        emit("\n| serial driver | packed zmm (8 doubles) | packed ymm (4) | packed xmm (2) | scalar sd |\n"
+             "|---|---|---|---|---|")
         for name, c in asm_counts().items():
-            print(f"| {name} | {c['zmm']} | {c['ymm']} | {c['xmm']} | {c['sd']} |")
-    print(f"\nload average at the end {os.getloadavg()}")
+            emit(f"| {name} | {c['zmm']} | {c['ymm']} | {c['xmm']} | {c['sd']} |")
+    emit(f"\nload average at the end {os.getloadavg()}")
+    if args.out:
+        Path(args.out).write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
