@@ -18,6 +18,11 @@ from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
 
+#: compile options of the block kernels: strict IEEE arithmetic, no fused multiply-adds either,
+#: so that a vectorized lane and the loop's scalar remainder round alike and a state's result
+#: does not depend on its place in the batch (chunked and whole batches agree to the bit)
+JIT = dict(JIT, fastmath=False)
+
 #: states per block (a multiple of the 8 doubles of an AVX-512 register); the scratch of a
 #: block is sized by this constant even for a shorter last block: with compile-time strides
 #: the compiler vectorizes about four times as many loops (sized by the block's own count
