@@ -30,7 +30,7 @@ from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, a
                                                copy_into, dot6, gp, group_motor,
                                                line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
-from motordyn.dynamics.kernels_simd import DRIVERS as SIMD_DRIVERS
+from motordyn.dynamics.kernels_simd import BLOCK_JIT, DRIVERS as SIMD_DRIVERS
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
 #: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
@@ -301,8 +301,9 @@ def _drivers():
     fns = dict(SIMD_DRIVERS, forward=forward,                 # τ, M, C: batch-SIMD blocks
                mass_solve=mass_solve, hamilton=hamilton, momenta=momenta, energies=energies)
     tag = _source_tag()
-    return ({k: njit(cache=CACHE, **JIT)(_renamed(f, "_" + tag)) for k, f in fns.items()},
-            {k: njit(parallel=True, cache=CACHE, **JIT)(_renamed(f, "_parallel_" + tag))
+    flags = {k: BLOCK_JIT if k in SIMD_DRIVERS else JIT for k in fns}
+    return ({k: njit(cache=CACHE, **flags[k])(_renamed(f, "_" + tag)) for k, f in fns.items()},
+            {k: njit(parallel=True, cache=CACHE, **flags[k])(_renamed(f, "_parallel_" + tag))
              for k, f in fns.items()})
 
 

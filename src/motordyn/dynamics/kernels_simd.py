@@ -18,10 +18,12 @@ from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
 
-#: compile options of the block kernels: strict IEEE arithmetic, no fused multiply-adds either,
-#: so that a vectorized lane and the loop's scalar remainder round alike and a state's result
-#: does not depend on its place in the batch (chunked and whole batches agree to the bit)
-JIT = dict(JIT, fastmath=False)
+#: compile options of the block drivers (:mod:`motordyn.dynamics.kernels` compiles them so; the
+#: inlined functions below take the flags of the driver they are inlined into): strict IEEE
+#: arithmetic, no fused multiply-adds either, so that a vectorized lane and the loop's scalar
+#: remainder round alike and a state's result does not depend on its place in the batch
+#: (chunked and whole batches agree to the bit)
+JIT = BLOCK_JIT = dict(JIT, fastmath=False)
 
 #: states per block (a multiple of the 8 doubles of an AVX-512 register); the scratch of a
 #: block is sized by this constant even for a shorter last block: with compile-time strides
