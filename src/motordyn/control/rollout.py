@@ -171,7 +171,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
 
 
 _KERNEL = njit(cache=CACHE, **LAW_JIT)(K._renamed(_rollout, "_" + K._source_tag(
-    "kernels.py", "kernels_algebra.py", __file__, Path(__file__).with_name("_laws_compiled.py"))))
+    __file__, Path(__file__).with_name("_laws_compiled.py"))))
 
 
 def _arg(x):

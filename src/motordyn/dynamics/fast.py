@@ -37,8 +37,22 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
-#: ids of the drivers that ran in this process (compiled or loaded from the cache)
-_READY = set()
+#: driver → its compiled entry point, once it has run in this process (compiled or loaded
+#: from the cache); calling that skips the dispatcher's typing of the arguments (~3 µs, most
+#: of it the :class:`~motordyn.dynamics.kernels.Robot` tuple), exact because :meth:`FastGADynamics._run`
+#: always passes the same types (C-contiguous, writable float64 arrays, one ``Robot`` layout)
+_READY = {}
+
+
+def _entry_point(kernel, args):
+    """The compiled entry point of ``kernel`` for the types of ``args`` (or the dispatcher itself).
+
+    The dispatcher stands in where numba keeps no overload for exactly these types (an
+    argument that it would convert), so a call never runs code compiled for other types.
+    """
+    sig = tuple(kernel.typeof_pyval(a) for a in args)
+    cres = kernel.overloads.get(sig)
+    return kernel if cres is None else cres.entry_point
 
 
 #: joint types whose motors the kernels compute; any other runs :meth:`Joint.motor` in numpy
@@ -126,8 +140,9 @@ class FastGADynamics(GADynamics):
         kernel = (drivers.PARALLEL if len(q) >= PARALLEL_BATCH else drivers.SERIAL)[name]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
-        if id(kernel) in _READY:                     # not kernel.signatures: it hashes the Robot type (~30 µs)
-            kernel(*args)
+        entry = _READY.get(kernel)
+        if entry is not None:
+            entry(*args)
             return True
         try:
             kernel(*args)                             # the first call compiles (or loads the cache)
@@ -137,7 +152,7 @@ class FastGADynamics(GADynamics):
                           "reference recursion computes it instead (same results, slower)",
                           KernelFallbackWarning, stacklevel=4)
             return False
-        _READY.add(id(kernel))
+        _READY[kernel] = _entry_point(kernel, args)
         return True
 
     def _check(self, q, diag):

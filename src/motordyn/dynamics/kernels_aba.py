@@ -121,7 +121,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = aba1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
 
-    return compiled({"aba": aba}, ("kernels.py", "kernels_algebra.py", "kernels_aba.py"))
+    return compiled({"aba": aba}, ("kernels_aba.py",))
 
 
 SERIAL, PARALLEL = _drivers()

@@ -415,7 +415,7 @@ def _drivers():
     fns = dict(rnea_derivatives=rnea_derivatives, gravity_derivative=gravity_derivative,
                forward_derivatives=forward_derivatives, hamiltonian_blocks=hamiltonian_blocks,
                jacobians=jacobians, jacobians_dot=jacobians_dot)
-    return compiled(fns, ("kernels.py", "kernels_algebra.py", "kernels_derivatives.py"))
+    return compiled(fns, ("kernels_derivatives.py",))
 
 
 SERIAL, PARALLEL = _drivers()
