@@ -80,7 +80,7 @@ def add_B(Bw, f, x, out):
     out[5] -= 2.0 * (f[0] * x[1] - f[1] * x[0])
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
 
@@ -154,7 +154,7 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
             a = rb.parent[a]
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def dtau_state(L, h, Io, vc, ac, base, rb, dq, dv, with_v):
     """``∂τ/∂q`` (and ``∂τ/∂v``) at ``(q, v, a)`` in joint space: ``Gᵀ X G``."""
     s, sd, P, F = ne_state(L, h, Io, vc, ac, base, rb)
@@ -181,7 +181,7 @@ def gravity_derivative1(q, Em, rb, dg):
 
 
 # ------------------------------------------------------------------ solves with M
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def minus_solve(Lc, X, out):
     """``out = -(Lc Lcᵀ)⁻¹ X`` column by column (``out`` may be ``X``)."""
     n = X.shape[0]
@@ -194,7 +194,7 @@ def minus_solve(Lc, X, out):
             out[i, k] = x[i]
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def inverse(Lc, Minv):
     """``M⁻¹ = (Lc Lcᵀ)⁻¹``, symmetric by construction (upper triangle mirrored)."""
     n = Lc.shape[0]
@@ -232,7 +232,7 @@ def forward_derivatives1(q, Em, v, tau, rb, dq, dv, Minv):
 
 
 # ------------------------------------------------------------------ Hamiltonian blocks
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def pair_derivatives(mc, hc, Ioc, Pc, L, w, e, coadjoint, rb, X):
     """``GADerivatives._pair_derivatives``: ``∂/∂q_k`` of ``Pc_body(c) · [w_c, L_c]``, columns, zeroed before.
 
@@ -305,7 +305,7 @@ def hamiltonian_blocks1(q, Em, p, rb, Minv, K, dg, kin, rho, rho_v):
 
 
 # ------------------------------------------------------------------ Jacobians
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def origins(D, rb):
     """World positions of the body frames' origins, ``translation(oD_i F_i)``, (nb, 3)."""
     nb = D.shape[0]
@@ -350,7 +350,7 @@ def line_at(Lc, t, local, x):
         x[5] += Lc[0] * t[1] - Lc[1] * t[0]
 
 
-@njit(inline="always", **JIT)
+@njit(**JIT)
 def zero_jacobian(J):
     for i in range(J.shape[0]):
         zero2(J[i])
