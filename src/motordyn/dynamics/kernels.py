@@ -30,7 +30,8 @@ from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, a
                                                copy_into, dot6, gp, group_motor,
                                                line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
-from motordyn.dynamics.kernels_simd import BLOCK_JIT, DRIVERS as SIMD_DRIVERS
+from motordyn.dynamics.kernels_simd import (BLOCK_JIT, DRIVERS as SIMD_DRIVERS, coriolis_block, rnea_block,
+                                            subtree_masses)
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
 #: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
@@ -193,6 +194,20 @@ def rnea_from(L, h, Io, vc, ac, rb, tau):
     zero(tau)
     for c in range(L.shape[0]):
         add_col(tau, c, dot6(f[rb.cbody[c]], L[c]), rb)                     # Eq. 51
+
+
+@njit(**BLOCK_JIT)
+def rnea1(q, Em, v, a, rb, tau):
+    """``τ`` of one state: the block kernel on one lane, so bit for bit the batch drivers' result."""
+    rnea_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), v.reshape((1, v.shape[0])),
+               a.reshape((1, a.shape[0])), rb, 0, 1, tau.reshape((1, tau.shape[0])))
+
+
+@njit(**BLOCK_JIT)
+def coriolis1(q, Em, v, rb, C):
+    """``C`` of one state: the block kernel on one lane (bit for bit the batch drivers' result)."""
+    coriolis_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), v.reshape((1, v.shape[0])),
+                   rb, subtree_masses(rb), 0, 1, C.reshape((1,) + C.shape))
 
 
 @njit(inline="always", **JIT)
