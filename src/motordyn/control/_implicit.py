@@ -145,7 +145,25 @@ def _field_jacobian(stepper, q, p, u):
 
 
 def symplectic_euler(stepper, t, q, p, u):
-    """``(q', p', slow)`` of one symplectic Euler step from ``(q, p)``."""
+    """``(q', p', slow)`` of one symplectic Euler step from ``(q, p)``.
+
+    Parameters
+    ----------
+    stepper : motordyn.control._stepper.Stepper
+        Its plant, ``dt``, guarded rates and :class:`Newton` solver.
+    t : float
+    q : ndarray, shape (B, nq)
+    p : ndarray, shape (B, nv)
+    u : ndarray, shape (B, nv)
+        The controller torque, held over the step.
+
+    Returns
+    -------
+    q1 : ndarray, shape (B, nq)
+    p1 : ndarray, shape (B, nv)
+    slow : ndarray of bool, shape (B,), or None
+        The rows not converged within the solver's ``max_iter``.
+    """
     dt, n, rates = stepper.dt, stepper.plant.nv, stepper._guarded
     eye = np.eye(n)
 
@@ -160,7 +178,25 @@ def symplectic_euler(stepper, t, q, p, u):
 
 
 def midpoint(stepper, t, q, p, u):
-    """``(q', p', slow)`` of one implicit midpoint step from ``(q, p)``."""
+    """``(q', p', slow)`` of one implicit midpoint step from ``(q, p)``.
+
+    Parameters
+    ----------
+    stepper : motordyn.control._stepper.Stepper
+        Its plant, ``dt``, guarded rates and :class:`Newton` solver.
+    t : float
+    q : ndarray, shape (B, nq)
+    p : ndarray, shape (B, nv)
+    u : ndarray, shape (B, nv)
+        The controller torque, held over the step.
+
+    Returns
+    -------
+    q1 : ndarray, shape (B, nq)
+    p1 : ndarray, shape (B, nv)
+    slow : ndarray of bool, shape (B,), or None
+        The rows not converged within the solver's ``max_iter``.
+    """
     dt, n, rates = stepper.dt, stepper.plant.nv, stepper._guarded
     eye = np.eye(2 * n)
 
