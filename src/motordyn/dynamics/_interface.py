@@ -19,7 +19,7 @@ _TERMS = ("M", "C", "g", "p", "bias")
 class PublicInterface(DerivativeInterface):
     """The methods every :class:`~motordyn.Dynamics` offers, whatever its backend."""
 
-    def inverse_dynamics(self, q, v, a):
+    def inverse_dynamics(self, q, v, a, out=None):
         """Joint torques ``τ = M(q) a + C(q, v) v + g(q)`` (Eqs. 51, 55).
 
 
@@ -27,28 +27,34 @@ class PublicInterface(DerivativeInterface):
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v, a : array_like, shape (nv,) or (B, nv)
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
         ndarray, shape (nv,) or (B, nv)
         """
-        return self._call(self._rnea, q=q, v=v, a=a)
+        return self._call(self._rnea, out=out, shape=(self.nv,), q=q, v=v, a=a)
 
-    def mass_matrix(self, q):
+    def mass_matrix(self, q, out=None):
         """Joint-space inertia matrix ``M(q)`` (Eqs. 40, 96-97), shape (..., n, n).
 
         Parameters
         ----------
         q : array_like, shape (nq,) or (B, nq)
             Joint positions (rad or m).
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
         ndarray, shape (nv, nv) or (B, nv, nv)
         """
-        return self._call(self._mass, q=q)
+        return self._call(self._mass, out=out, shape=(self.nv, self.nv), q=q)
 
-    def coriolis_matrix(self, q, v):
+    def coriolis_matrix(self, q, v, out=None):
         """Christoffel-consistent Coriolis matrix ``C(q, v)``, ``Ṁ = C + Cᵀ``, shape (..., n, n).
 
         Parameters
@@ -56,26 +62,32 @@ class PublicInterface(DerivativeInterface):
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
             Joint positions and velocities.
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
         ndarray, shape (nv, nv) or (B, nv, nv)
         """
-        return self._call(self._coriolis, q=q, v=v)
+        return self._call(self._coriolis, out=out, shape=(self.nv, self.nv), q=q, v=v)
 
-    def gravity(self, q):
+    def gravity(self, q, out=None):
         """Generalized gravity ``g(q) = ∂V/∂q`` (Eqs. 52-54), shape (..., n).
 
         Parameters
         ----------
         q : array_like, shape (nq,) or (B, nq)
             Joint positions.
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
         ndarray, shape (nv,) or (B, nv)
         """
-        return self._call(self._gravity, q=q)
+        return self._call(self._gravity, out=out, shape=(self.nv,), q=q)
 
     def bias(self, q, v):
         """Nonlinear effects ``C(q, v) v + g(q)`` (inverse dynamics at zero acceleration).
@@ -92,7 +104,7 @@ class PublicInterface(DerivativeInterface):
         """
         return self._call(lambda q, v: self._rnea(q, v, np.zeros_like(v)), q=q, v=v)
 
-    def forward_dynamics(self, q, v, tau):
+    def forward_dynamics(self, q, v, tau, out=None):
         """Joint accelerations ``M⁻¹ (τ - C v - g)``, by a Cholesky solve (Eq. 120).
 
         The GA backend takes the O(n) world-frame articulated-body algorithm instead from
@@ -103,6 +115,9 @@ class PublicInterface(DerivativeInterface):
         q : array_like, shape (nq,) or (B, nq)
         v, tau : array_like, shape (nv,) or (B, nv)
             Joint positions, velocities and torques.
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
@@ -113,9 +128,9 @@ class PublicInterface(DerivativeInterface):
         SingularMassMatrixError
             If ``M(q)`` is singular or ill-conditioned at one of the configurations.
         """
-        return self._call(self._forward, q=q, v=v, tau=tau)
+        return self._call(self._forward, out=out, shape=(self.nv,), q=q, v=v, tau=tau)
 
-    def momenta(self, q, v):
+    def momenta(self, q, v, out=None):
         """Generalized momenta ``p = M(q) v = ∂L/∂q̇`` (Eqs. 26, 40, 57), shape (..., n).
 
         Parameters
@@ -123,12 +138,15 @@ class PublicInterface(DerivativeInterface):
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
             Joint positions and velocities.
+        out : ndarray, optional
+            A float64, C-contiguous, writable array of the result's shape, to write the
+            result into (and return); a batch is then written in place, chunk by chunk.
 
         Returns
         -------
         ndarray, shape (nv,) or (B, nv)
         """
-        return self._call(self._momenta, q=q, v=v)
+        return self._call(self._momenta, out=out, shape=(self.nv,), q=q, v=v)
 
     def velocities(self, q, p):
         """Joint velocities ``q̇ = M(q)⁻¹ p`` (Eq. 41), by a Cholesky solve.

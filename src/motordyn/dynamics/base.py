@@ -46,7 +46,7 @@ from motordyn.dynamics._interface import PublicInterface
 from motordyn.dynamics.batch import BatchTerms
 
 __all__ = ["Dynamics", "SingularMassMatrixError", "NotProvidedError", "all_finite", "MAX_CONDITION",
-           "CAPABILITIES", "CHUNK_BYTES", "STATE_ARRAYS"]
+           "CAPABILITIES", "CHUNK_BYTES", "STATE_ARRAYS", "writes_into"]
 
 #: the optional capabilities a backend may declare
 CAPABILITIES = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives"})
@@ -326,17 +326,70 @@ class Dynamics(PublicInterface, abc.ABC):
         per_state = 8 * STATE_ARRAYS * (36 * (self.n_bodies + 1) + (self.nv + 1) ** 2) * max(1, weight)
         return max(1, int(CHUNK_BYTES // per_state))
 
-    def _call(self, impl, weight=1, **arrays):
-        """Validate, batch, and run ``impl`` chunk by chunk (peak memory independent of B)."""
+    def _call(self, impl, weight=1, out=None, shape=None, **arrays):
+        """Validate, batch, and run ``impl`` chunk by chunk (peak memory independent of B).
+
+        ``out``, if given, receives the result (a float64, C-contiguous, writable array of
+        the result's shape, checked against the per-state ``shape``); an ``impl`` marked
+        :func:`writes_into` writes each chunk there itself, any other is copied in.
+        """
         xs, lead = self._inputs(**arrays)
         B = len(xs[0])
-        if B == 1 or B <= self.chunk_states(weight):       # (one state: no chunk to size)
-            res = impl(*xs)
+        given = out
+        if out is not None:
+            out = _check_out(out, shape, lead, B)
+        if B == 1 or getattr(impl, "bounded", False) or B <= self.chunk_states(weight):
+            res = _into(impl, xs, out)                  # (one state: no chunk to size)
         else:
-            res = _chunked(impl, xs, B, self.chunk_states(weight))
+            res = _chunked(impl, xs, B, self.chunk_states(weight), out)
+        if given is not None:
+            return given
         if isinstance(res, tuple):
             return tuple(self._out(r, lead) for r in res)
         return self._out(res, lead)
+
+
+def writes_into(impl=None, *, bounded=False):
+    """Mark a backend term that takes an ``out=`` array (B, …) to write its result into.
+
+    Such a term returns ``out`` (or, on a fallback, a new array, which is then copied in):
+    chunks of a batch, and a caller's ``out``, are then written in place, with no copy.
+    ``bounded=True`` says more: the term's working memory does not grow with B beyond its
+    inputs and ``out`` (a compiled kernel with per-block scratch), so a batch runs in one
+    call, not in chunks.  Used bare (``@writes_into``) or with the keyword.
+    """
+    def mark(f):
+        f.writes_into, f.bounded = True, bounded
+        return f
+    return mark if impl is None else mark(impl)
+
+
+def _check_out(out, shape, lead, B):
+    """The caller's ``out`` as a (B, *shape) array, or a ``ValueError`` that says what is wrong."""
+    if shape is None:
+        raise TypeError("this method takes no out= argument")
+    want = tuple(shape) if lead is None else (B, *shape)
+    if type(out) is not np.ndarray or out.dtype != np.float64:
+        raise ValueError(f"out: expected a float64 ndarray, got {type(out).__name__}"
+                         f"{'' if not isinstance(out, np.ndarray) else ' of dtype ' + str(out.dtype)}")
+    if out.shape != want:
+        raise ValueError(f"out: expected shape {want}, got {out.shape}")
+    if not (out.flags.c_contiguous and out.flags.writeable):
+        raise ValueError("out: must be C-contiguous and writable")
+    return out if lead is not None else out[None]
+
+
+def _into(impl, xs, out):
+    """``impl(*xs)``, written into ``out`` when that is given."""
+    if out is None:
+        return impl(*xs)
+    if getattr(impl, "writes_into", False):
+        res = impl(*xs, out=out)
+        if res is not out:
+            out[...] = res
+    else:
+        out[...] = impl(*xs)
+    return out
 
 
 #: working-memory budget of one chunk of a batch, in bytes (:meth:`Dynamics.chunk_states`)
@@ -346,18 +399,27 @@ CHUNK_BYTES = 64 * 2 ** 20
 STATE_ARRAYS = 8
 
 
-def _chunked(impl, xs, B, size):
-    """``impl`` on consecutive slices of ``size`` states, written into preallocated outputs."""
-    first = impl(*(x[:size] for x in xs))
-    single = not isinstance(first, tuple)
-    parts = (first,) if single else first
-    outs = tuple(np.empty((B,) + p.shape[1:], dtype=p.dtype) for p in parts)
-    for o, p in zip(outs, parts):
-        o[:size] = p
-    del first, parts
-    for start in range(size, B, size):
+def _chunked(impl, xs, B, size, out=None):
+    """``impl`` on consecutive slices of ``size`` states, written into ``out`` or preallocated outputs."""
+    start = 0
+    if out is None:
+        first = impl(*(x[:size] for x in xs))
+        single = not isinstance(first, tuple)
+        parts = (first,) if single else first
+        outs = tuple(np.empty((B,) + p.shape[1:], dtype=p.dtype) for p in parts)
+        for o, p in zip(outs, parts):
+            o[:size] = p
+        del first, parts
+        start = size
+        if single:
+            out = outs[0]
+    if out is not None:                                   # one output: written in place
+        for start in range(start, B, size):
+            _into(impl, [x[start:start + size] for x in xs], out[start:start + size])
+        return out
+    for start in range(start, B, size):
         res = impl(*(x[start:start + size] for x in xs))
-        for o, p in zip(outs, (res,) if single else res):
+        for o, p in zip(outs, res):
             o[start:start + size] = p
         del res
-    return outs[0] if single else outs
+    return outs

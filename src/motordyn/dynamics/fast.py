@@ -20,7 +20,7 @@ from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.solve import diagonal_rule, refuse
-from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga import GADynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
 
@@ -34,6 +34,11 @@ PARALLEL_BATCH = 64
 class KernelFallbackWarning(RuntimeWarning):
     """A compiled kernel could not be compiled; the numpy reference recursion runs instead."""
 
+
+#: an array larger than this comes from fresh pages that the OS maps zeroed (glibc serves any
+#: allocation above 32 MiB by ``mmap``), so ``np.zeros`` costs no more than ``np.empty``: the mass
+#: matrix kernel then skips its own zeroing (below it, ``calloc`` would clear the memory serially)
+FRESH_PAGES_BYTES = 32 * 2 ** 20
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
@@ -155,34 +160,50 @@ class FastGADynamics(GADynamics):
         _READY[kernel] = _entry_point(kernel, args)
         return True
 
+    def _reference(self, term, *xs):
+        """The numpy reference ``term`` on ``xs``, chunk by chunk (a kernel that did not compile).
+
+        The compiled terms run a batch in one call (their scratch is per block of states);
+        the numpy recursion they fall back to needs chunks to keep its memory bounded.
+        """
+        return _chunked(lambda *c: term(self, *c), xs, len(xs[0]), self.chunk_states())
+
     def _check(self, q, diag):
         """Raise, by the one rule of :mod:`motordyn.dynamics.solve`, where the Cholesky diagonal shows a bad M."""
         refuse(q, diagonal_rule(diag[:, 0], diag[:, 1]), self.source)
 
     # ------------------------------------------------------------ terms
-    def _rnea(self, q, v, a):
-        out = np.empty((len(q), self.nv))
-        return out if self._run("rnea", q, (v, a), (out,)) else GADynamics._rnea(self, q, v, a)
+    @writes_into(bounded=True)
+    def _rnea(self, q, v, a, out=None):
+        out = np.empty((len(q), self.nv)) if out is None else out
+        return out if self._run("rnea", q, (v, a), (out,)) else self._reference(GADynamics._rnea, q, v, a)
 
-    def _gravity(self, q):
+    @writes_into(bounded=True)
+    def _gravity(self, q, out=None):
         z = np.zeros((len(q), self.nv))
-        return self._rnea(q, z, z)
+        return self._rnea(q, z, z, out)
 
-    def _mass(self, q):
-        out = np.empty((len(q), self.nv, self.nv))
-        return out if self._run("mass_matrix", q, (), (out,)) else GADynamics._mass(self, q)
+    @writes_into(bounded=True)
+    def _mass(self, q, out=None):
+        shape = (len(q), self.nv, self.nv)
+        zeroed = out is None and 8 * np.prod(shape) > FRESH_PAGES_BYTES
+        out = np.zeros(shape) if zeroed else np.empty(shape) if out is None else out
+        return out if self._run("mass_matrix", q, (), (out, zeroed)) else self._reference(GADynamics._mass, q)
 
-    def _coriolis(self, q, v):
-        out = np.empty((len(q), self.nv, self.nv))
-        return out if self._run("coriolis", q, (v,), (out,)) else GADynamics._coriolis(self, q, v)
+    @writes_into(bounded=True)
+    def _coriolis(self, q, v, out=None):
+        out = np.empty((len(q), self.nv, self.nv)) if out is None else out
+        return out if self._run("coriolis", q, (v,), (out,)) else self._reference(GADynamics._coriolis, q, v)
 
-    def _forward(self, q, v, tau):
-        out, diag = np.empty((len(q), self.nv)), np.empty((len(q), 2))
+    @writes_into(bounded=True)
+    def _forward(self, q, v, tau, out=None):
+        out = np.empty((len(q), self.nv)) if out is None else out
+        diag = np.empty((len(q), 2))
         if (aba_applies(self, ABA_MIN_DOF_COMPILED) and self._run("aba", q, (v, tau), (out, diag))
                 and not diagonal_rule(diag[:, 0], diag[:, 1]).any()):
             return out                                # a refused pivot: the Cholesky route decides
         if not self._run("forward", q, (v, tau), (out, diag)):
-            return GADynamics._forward(self, q, v, tau)
+            return self._reference(GADynamics._forward, q, v, tau)
         self._check(q, diag)
         return out
 
@@ -210,9 +231,10 @@ class FastGADynamics(GADynamics):
         h = self._hamilton(q, p)
         return GADynamics._momentum_rate(self, q, p, tau) if h is None else tau + h[1]
 
-    def _momenta(self, q, v):
-        out = np.empty((len(q), self.nv))
-        return out if self._run("momenta", q, (v,), (out,)) else GADynamics._momenta(self, q, v)
+    @writes_into(bounded=True)
+    def _momenta(self, q, v, out=None):
+        out = np.empty((len(q), self.nv)) if out is None else out
+        return out if self._run("momenta", q, (v,), (out,)) else self._reference(GADynamics._momenta, q, v)
 
     def _body_energies(self, q, v):
         nb = self.model.n_bodies

@@ -29,7 +29,7 @@ JIT = BLOCK_JIT = dict(JIT, fastmath=False)
 #: block is sized by this constant even for a shorter last block: with compile-time strides
 #: the compiler vectorizes about four times as many loops (sized by the block's own count
 #: of states, τ and C ran 1.6x slower; ``bench_batch_api.py --asm`` counts them)
-WIDTH = 32
+WIDTH = 16
 
 
 # ------------------------------------------------------------------ one lane of the algebra
@@ -243,19 +243,21 @@ def rnea_block(Q, Em, V, A, rb, b0, nw, out):
 
 
 @njit(inline="always", **JIT)
-def mass_block(Q, Em, rb, mc, b0, nw, out):
+def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed):
     """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.kernels.mass_from`).
 
     ``mc`` are the subtree masses (constant); the composite first moments and inertias
-    are summed here, per state.
+    are summed here, per state.  ``zeroed``: ``out`` is zero already (``np.zeros``: pages
+    the kernel maps zeroed), so the entries of no pair are not written again.
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
     composite_block(rb, nw, h, Io)                    # composite inertias N^c, in place
     F, x = np.empty((6, WIDTH)), np.empty(WIDTH)
-    for w in range(nw):
-        out[b0 + w] = 0.0
+    if not zeroed:
+        for w in range(nw):
+            out[b0 + w] = 0.0
     for b in range(nc):
         j, Lb = rb.cbody[b], L[b]
         hj, Ioj, m, gb, kb = h[j], Io[j], mc[j], rb.gm[b], rb.gi[b]
@@ -267,6 +269,11 @@ def mass_block(Q, Em, rb, mc, b0, nw, out):
                 La, g, ka = L[a], rb.gm[a] * gb, rb.gi[a]
                 for w in range(nw):
                     x[w] = g * dot6_at(La, F, w)
+                if rb.ident:                          # one pair per entry: a store, not a sum
+                    for w in range(nw):
+                        out[b0 + w, ka, kb] = x[w]
+                        out[b0 + w, kb, ka] = x[w]
+                    continue
                 for w in range(nw):
                     out[b0 + w, ka, kb] += x[w]
                 if a != b:
@@ -400,11 +407,11 @@ def _drivers():
             b0 = k * WIDTH
             rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out)
 
-    def mass_matrix(Q, Em, rb, out):
+    def mass_matrix(Q, Em, rb, out, zeroed):
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out)
+            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, zeroed)
 
     def coriolis(Q, Em, V, rb, out):
         B, mc = Q.shape[0], subtree_masses(rb)
