@@ -5,7 +5,7 @@
 
 1. Random revolute chains (``motordyn.model.random_urdf``, seeded as ``motordyn bench``'s),
    n = 8 … 256 (and a finer grid for the crossover): the compiled ABA kernel
-   (``kernels_aba``) against the compiled Cholesky route (``kernels.forward1``), both called
+   (``kernels_aba``) against the compiled Cholesky route (``kernels_simd_solve``), both called
    through ``FastGADynamics._run`` (no interface overhead), on 1 thread; the numpy ABA
    (``ga_aba.articulated_accelerations``) against the numpy Cholesky route
    (``Dynamics._forward``).  Each cell picks ``B`` so that one call lasts ≥ 0.1 s and keeps

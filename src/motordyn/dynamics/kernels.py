@@ -32,6 +32,7 @@ from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, a
                                                rotation_translation, zero, zero2)
 from motordyn.dynamics.kernels_simd import (BLOCK_JIT, DRIVERS as SIMD_DRIVERS, coriolis_block, rnea_block,
                                             subtree_masses)
+from motordyn.dynamics.kernels_simd_solve import DRIVERS as SOLVE_DRIVERS
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
 #: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
@@ -229,31 +230,6 @@ def mass_from(L, h, Io, rb, M):
 
 
 @njit(**JIT)
-def mass1(q, Em, rb, M):
-    L, h, Io = kinematics(q, Em, rb)
-    mass_from(L, h, Io, rb, M)
-
-
-@njit(**JIT)
-def forward1(q, Em, v, tau, rb, qdd):
-    """``q̈ = M⁻¹ (τ - C q̇ - g)`` by Cholesky; returns the factor's diagonal range."""
-    n = tau.shape[0]
-    L, h, Io = kinematics(q, Em, rb)
-    b, M = np.empty(n), np.empty((n, n))
-    rnea_from(L, h, Io, columns(v, rb), np.zeros(L.shape[0]), rb, b)
-    mass_from(L, h, Io, rb, M)
-    return cholesky_solve(M, tau - b, qdd)
-
-
-@njit(**JIT)
-def mass_solve1(q, Em, b, rb, x):
-    """``x = M(q)⁻¹ b`` by Cholesky; returns the factor's diagonal range."""
-    M = np.empty((b.shape[0], b.shape[0]))
-    mass1(q, Em, rb, M)
-    return cholesky_solve(M, b, x)
-
-
-@njit(**JIT)
 def hamilton1(q, Em, p, rb, dq, pd, qd):
     """``q̇ = M⁻¹ p`` (Eq. 41), ``∂H/∂q`` and ``ṗ - τ`` on the group, reduced by G.
 
@@ -308,14 +284,6 @@ def energies1(q, Em, v, rb, T, V):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def forward(Q, Em, V, Tau, rb, out, diag):
-        for b in prange(Q.shape[0]):
-            diag[b, 0], diag[b, 1] = forward1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
-
-    def mass_solve(Q, Em, Bv, rb, out, diag):
-        for b in prange(Q.shape[0]):
-            diag[b, 0], diag[b, 1] = mass_solve1(Q[b], Em[b], Bv[b], rb, out[b])
-
     def hamilton(Q, Em, P, rb, dq, pd, qd, diag):
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = hamilton1(Q[b], Em[b], P[b], rb, dq[b], pd[b], qd[b])
@@ -328,13 +296,13 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
-    fns = dict(SIMD_DRIVERS, forward=forward,                 # τ, M, C: batch-SIMD blocks
-               mass_solve=mass_solve, hamilton=hamilton, momenta=momenta, energies=energies)
-    return compiled(fns, flags={k: BLOCK_JIT for k in SIMD_DRIVERS})
+    blocks = dict(SIMD_DRIVERS, **SOLVE_DRIVERS)             # τ, M, C, q̈, M⁻¹b: batch-SIMD blocks
+    fns = dict(blocks, hamilton=hamilton, momenta=momenta, energies=energies)
+    return compiled(fns, flags={k: BLOCK_JIT for k in blocks})
 
 
 #: the files every compiled driver inlines from (their digest names the cached drivers)
-SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_simd.py")
+SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_simd.py", "kernels_simd_solve.py")
 
 
 def compiled(fns, extra=(), flags=None):

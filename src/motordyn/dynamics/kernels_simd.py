@@ -204,6 +204,17 @@ def rnea_block(Q, Em, V, A, rb, b0, nw, out):
     vc, ac = np.empty((nc, WIDTH)), np.empty((nc, WIDTH))
     columns_block(V, rb, b0, nw, vc)
     columns_block(A, rb, b0, nw, ac)
+    t = np.empty((out.shape[1], WIDTH))
+    rnea_lanes(L, h, Io, vc, ac, rb, nw, t)
+    for w in range(nw):
+        for k in range(t.shape[0]):
+            out[b0 + w, k] = t[k, w]
+
+
+@njit(inline="always", **JIT)
+def rnea_lanes(L, h, Io, vc, ac, rb, nw, t):
+    """``τ`` of a block's lanes into ``t`` (nv, W), from its kinematics and column rates ``vc``, ``ac``."""
+    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     s, sd, f = np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH))
     P, br = np.empty((6, WIDTH)), np.empty((6, WIDTH))
     for i in range(nb):
@@ -234,12 +245,13 @@ def rnea_block(Q, Em, V, A, rb, b0, nw, out):
             for k in range(6):
                 for w in range(nw):
                     f[p, k, w] += f[i, k, w]                                # Eq. 46
-    for w in range(nw):
-        out[b0 + w, :] = 0.0
+    for k in range(t.shape[0]):
+        for w in range(nw):
+            t[k, w] = 0.0
     for c in range(nc):
         fj, Lc, g, k = f[rb.cbody[c]], L[c], rb.gm[c], rb.gi[c]
         for w in range(nw):
-            out[b0 + w, k] += g * dot6_at(fj, Lc, w)                        # Eq. 51
+            t[k, w] += g * dot6_at(fj, Lc, w)                               # Eq. 51
 
 
 @njit(inline="always", **JIT)
