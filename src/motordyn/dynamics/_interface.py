@@ -108,7 +108,8 @@ class PublicInterface(DerivativeInterface):
         """Joint accelerations ``M⁻¹ (τ - C v - g)``, by a Cholesky solve (Eq. 120).
 
         The GA backend takes the O(n) world-frame articulated-body algorithm instead from
-        ``nv ≥ 32`` on robots without mimic joints (:mod:`motordyn.dynamics.ga_aba`).
+        ``nv ≥ 56`` (compiled; 32 for the numpy reference) on robots without mimic joints
+        (:mod:`motordyn.dynamics.ga_aba`).
 
         Parameters
         ----------

@@ -57,9 +57,11 @@ __all__ = ["ABA_MIN_DOF_NUMPY", "ABA_MIN_DOF_COMPILED", "aba_applies", "articula
 #: 8–12 at 128–256): the crossover is n ≈ 32 at every batch size measured
 ABA_MIN_DOF_NUMPY = 32
 #: ``nv`` from which the compiled kernels' forward_dynamics take the ABA.  Measured on random
-#: revolute chains (benchmarks/bench_aba.py, 1 thread): Cholesky/ABA 0.4–0.9 up to n = 24,
-#: 1.02 at n = 32, 2.1 at 64, 12 at 128, 25 at 256: the crossover is n ≈ 32
-ABA_MIN_DOF_COMPILED = 32
+#: revolute chains (benchmarks/bench_aba.py's chains, 1 thread, load average 0.9), against the
+#: batch-SIMD Cholesky route (:mod:`motordyn.dynamics.kernels_simd_solve`): Cholesky/ABA 0.31 at
+#: n = 16, 0.54 at 32, 0.84 at 48, 0.93 at 52, 1.02 at 56, 1.22 at 60, 1.42 at 72, 3.6 at 128:
+#: the crossover is n ≈ 56 (it was 32 against the per-state Cholesky of before)
+ABA_MIN_DOF_COMPILED = 56
 
 
 def aba_applies(dyn, min_dof):
