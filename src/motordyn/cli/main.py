@@ -249,6 +249,37 @@ def _add_bench(sub):
     b.set_defaults(run=_bench)
 
 
+# ------------------------------------------------------------------------------ warmup
+def _warmup(args):
+    import importlib.util
+    if importlib.util.find_spec("numba") is None:
+        raise CannotRun("numba is not installed: the numpy reference needs no compiling "
+                        "(pip install 'motordyn[fast]' for the compiled kernels)")
+    from motordyn.dynamics import warmup
+
+    def progress(task, seconds):
+        print(f"  {task}: {seconds:.1f} s", flush=True)
+    print(f"compiling the GA kernels into numba's cache ({len(warmup.TASKS)} groups, "
+          f"{args.processes or 'one per CPU'} processes)", flush=True)
+    res = warmup.warm(args.processes, progress=progress)
+    print(f"done in {res['total_s']:.1f} s on {res['processes']} processes; later runs load them from the cache")
+    return EXIT_OK
+
+
+def _add_warmup(sub):
+    """The ``warmup`` subcommand (:mod:`motordyn.dynamics.warmup`)."""
+    w = sub.add_parser(
+        "warmup", help="compile every GA kernel into numba's cache (once, after installing)",
+        description="Compile every numba kernel of the GA backend ahead of its first use, in "
+                    "parallel worker processes, into numba's on-disk cache. Run once after "
+                    "pip install: later processes load the kernels in well under a second each.",
+        epilog="examples:\n  motordyn warmup\n  motordyn warmup --processes 1",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    w.add_argument("--processes", type=integer("positive"), default=None,
+                   help="worker processes (default: one per CPU available)")
+    w.set_defaults(run=_warmup)
+
+
 # ------------------------------------------------------------------------------ reproduce
 def _reproduce(args):
     from motordyn.cli import reproduce
@@ -308,6 +339,7 @@ def main(argv=None):
     _add_simulate(sub)
     _add_bench(sub)
     _add_reproduce(sub)
+    _add_warmup(sub)
     args = parser.parse_args(argv)
     try:
         return args.run(args)
