@@ -41,8 +41,10 @@ import time
 
 from motordyn.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MEMORY_BATCH, MEMORY_N,
                       MEMORY_OPS, OPS, QUICK_BATCHES, QUICK_MAX_BATCH, QUICK_ROBOTS)
+from motordyn.bench import _batch_api
+from motordyn.bench._batch_api import with_threads
 from motordyn.bench._isolated import compile_times, peak_memory
-from motordyn.bench._measure import (_best, _ga_call, _load1, _one_thread, _pin_loop, _rel_err, _Robot, _robot_specs,
+from motordyn.bench._measure import (_best, _ga_call, _load1, _pin_loop, _rel_err, _Robot, _robot_specs,
                        _states, _threads, machine, warmup)
 from motordyn.bench._report import evaluate_goals, format_report, format_table, plot, slopes, to_json, write_outputs
 
@@ -132,6 +134,7 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
     info = machine()
     warm = warmup(ops)
     threads, parallel_batch = _threads()
+    api_threads = _batch_api.thread_counts()
     say(f"warm-up {warm['total_s']:.2f} s (numba: {warm['numba']})")
     rows, mem = [], None
     Bmax = max(batches)
@@ -145,15 +148,15 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
                 for B in sorted(batches):
                     S = {k: x[:B] for k, x in S_all.items()}
                     P = {k: x[:B] for k, x in P_all.items()}
-                    fns = [_ga_call(op, robot.ga, S), _pin_loop(op, robot.model, robot.data, P)]
-                    one = threads > 1 and B >= parallel_batch
-                    if one:
-                        fns.append(_one_thread(fns[0]))
+                    fns = {"ga": _ga_call(op, robot.ga, S), "pin": _pin_loop(op, robot.model, robot.data, P)}
+                    if threads > 1 and B >= parallel_batch:
+                        fns["ga1"] = with_threads(fns["ga"], 1)
                     if B <= iface_max_batch:
-                        fns.append(_ga_call(op, robot.pin, S))
-                    ga, pn, *extra = (t / B for t in _best(fns, min_time, repeat))
-                    ga1 = extra.pop(0) if one else None
-                    iface = extra[0] if extra else None
+                        fns["iface"] = _ga_call(op, robot.pin, S)
+                    if B == Bmax:                        # the batch-API anchor: ga1, api1, ga2, api2
+                        fns.update(_batch_api.calls(op, robot, P, fns["ga"], api_threads))
+                    t = dict(zip(fns, (x / B for x in _best(list(fns.values()), min_time, repeat))))
+                    ga, pn, ga1 = t["ga"], t["pin"], t.get("ga1")
                     ref = None
                     if robot.ga_numpy is not None and B == 1:
                         ref = _best([_ga_call(op, robot.ga_numpy, S)], min_time, repeat)[0] / B
@@ -161,9 +164,9 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
                                      pin_us_per_call=pn * 1e6, ratio=ga / pn,
                                      ga1_us_per_state=None if ga1 is None else ga1 * 1e6,
                                      ratio1=None if ga1 is None else ga1 / pn,
-                                     pin_iface_us_per_state=None if iface is None else iface * 1e6,
+                                     pin_iface_us_per_state=None if "iface" not in t else t["iface"] * 1e6,
                                      ga_numpy_us_per_state=None if ref is None else ref * 1e6,
-                                     rel_err=err, load1=_load1()))
+                                     rel_err=err, load1=_load1(), **_batch_api.row_fields(t)))
             say(f"{label} (n={robot.n}) {time.perf_counter() - t_robot:.1f} s")
             del S_all, P_all, robot
         if memory:

@@ -6,6 +6,11 @@ OPS = ("inverse_dynamics", "mass_matrix", "coriolis_matrix", "forward_dynamics",
 #: numba batch driver behind each op (``motordyn.dynamics.kernels.SERIAL`` / ``PARALLEL``)
 KERNEL = {"inverse_dynamics": "rnea", "mass_matrix": "mass_matrix", "coriolis_matrix": "coriolis",
           "forward_dynamics": "forward", "hamiltonian_gradient": "hamilton", "momenta": "momenta"}
+#: ops with a batch function in Pinocchio (``pin.rneaInParallel``, ``pin.abaInParallel``): the
+#: second anchor, timed at the largest batch; the others keep the per-call loop as their anchor
+API_OPS = ("inverse_dynamics", "forward_dynamics")
+#: thread counts of the batch-API comparison (Pinocchio's ``num_threads``, ``numba.set_num_threads``)
+API_THREADS = (1, 2)
 #: robots of the full run: names are robot sources (solo12 and talos: floating bases),
 #: integers random revolute chains
 FULL_ROBOTS = ("ur5", "panda", "solo12", "talos", 2, 4, 8, 16, 32, 64)
@@ -35,4 +40,6 @@ GOALS = (
 
 COLUMNS = ("robot", "n", "op", "B", "ga_us_per_state", "pin_us_per_call", "ratio",
            "ga1_us_per_state", "ratio1", "pin_iface_us_per_state", "ga_numpy_us_per_state",
-           "rel_err", "load1")
+           "rel_err", "load1",
+           # the batch-API anchor (API_THREADS = 1 and 2 threads; the 1-thread GA is ga1_us_per_state)
+           "pin_api1_us_per_state", "ratio_api1", "ga2_us_per_state", "pin_api2_us_per_state", "ratio_api2")

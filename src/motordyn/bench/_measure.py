@@ -210,20 +210,6 @@ def _threads():
     return numba.get_num_threads(), PARALLEL_BATCH
 
 
-def _one_thread(fn):
-    """``fn`` run with numba limited to one thread (the per-core cost of the parallel drivers)."""
-    import numba
-
-    def call():
-        n = numba.get_num_threads()
-        numba.set_num_threads(1)
-        try:
-            fn()
-        finally:
-            numba.set_num_threads(n)
-    return call
-
-
 def _load1():
     """The 1-minute load average (``None`` where the OS has none)."""
     return round(os.getloadavg()[0], 2) if hasattr(os, "getloadavg") else None

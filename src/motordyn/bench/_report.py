@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from motordyn.analysis.metrics import to_json_safe
-from motordyn.bench._config import COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
+from motordyn.bench._config import API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -122,30 +122,76 @@ def _f(x, fmt="{:.3g}"):
     return "–" if x is None else fmt.format(x)
 
 
-def format_table(rows):
-    """Markdown table of the rows (µs per state / per call; ratio = GA / Pinocchio).
+def format_table(rows, anchor="loop"):
+    """Markdown table of the rows against one of the two Pinocchio anchors (ratio = GA / Pinocchio).
 
     Parameters
     ----------
     rows : list of dict
         ``run(...)["rows"]``.
+    anchor : {"loop", "batch_api"}
+        ``"loop"``: every row, µs per state / per call against Pinocchio's per-call Python
+        loop.  ``"batch_api"``: the rows timed against Pinocchio's batch API (the largest
+        batch, ``inverse_dynamics`` and ``forward_dynamics``), at 1 and 2 threads on both
+        sides; "–" where not measured (forward dynamics of a mimic robot).
 
     Returns
     -------
     str
     """
-    head = ("robot", "n", "op", "B", "GA µs/state", "Pin µs/call", "ratio GA/Pin",
-            "GA 1-thread µs/state", "ratio 1-thread", "Pin iface µs/state", "GA numpy µs/state",
-            "rel err", "load")
+    if anchor == "loop":
+        head = ("robot", "n", "op", "B", "GA µs/state", "Pin µs/call", "ratio GA/Pin",
+                "GA 1-thread µs/state", "ratio 1-thread", "Pin iface µs/state", "GA numpy µs/state",
+                "rel err", "load")
+        cells = [(r["robot"], str(r["n"]), r["op"], str(r["B"]), _f(r["ga_us_per_state"]),
+                  _f(r["pin_us_per_call"]), _f(r["ratio"], "{:.2f}"), _f(r.get("ga1_us_per_state")),
+                  _f(r.get("ratio1"), "{:.2f}"), _f(r["pin_iface_us_per_state"]),
+                  _f(r["ga_numpy_us_per_state"]), _f(r["rel_err"], "{:.0e}"), _f(r.get("load1"), "{:.2f}"))
+                 for r in rows]
+    elif anchor == "batch_api":
+        head = ("robot", "n", "op", "B", "Pin API 1 thread µs/state", "GA 1 thread µs/state",
+                "ratio 1 thread", "Pin API 2 threads µs/state", "GA 2 threads µs/state", "ratio 2 threads",
+                "Pin loop µs/call", "load")
+        cells = [(r["robot"], str(r["n"]), r["op"], str(r["B"]), _f(r.get("pin_api1_us_per_state")),
+                  _f(r.get("ga1_us_per_state")), _f(r.get("ratio_api1"), "{:.2f}"),
+                  _f(r.get("pin_api2_us_per_state")), _f(r.get("ga2_us_per_state")),
+                  _f(r.get("ratio_api2"), "{:.2f}"), _f(r["pin_us_per_call"]), _f(r.get("load1"), "{:.2f}"))
+                 for r in _api_rows(rows)]
+    else:
+        raise ValueError(f"anchor: expected 'loop' or 'batch_api', got {anchor!r}")
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
-    for r in rows:
-        lines.append("| " + " | ".join([
-            r["robot"], str(r["n"]), r["op"], str(r["B"]), _f(r["ga_us_per_state"]),
-            _f(r["pin_us_per_call"]), _f(r["ratio"], "{:.2f}"), _f(r.get("ga1_us_per_state")),
-            _f(r.get("ratio1"), "{:.2f}"), _f(r["pin_iface_us_per_state"]),
-            _f(r["ga_numpy_us_per_state"]), _f(r["rel_err"], "{:.0e}"),
-            _f(r.get("load1"), "{:.2f}")]) + " |")
-    return "\n".join(lines)
+    return "\n".join(lines + ["| " + " | ".join(c) + " |" for c in cells])
+
+
+def _api_rows(rows):
+    """The rows of the batch-API comparison: API ops at the largest batch (mimic ones included, "–")."""
+    if not rows:
+        return []
+    B = max(r["B"] for r in rows)
+    return [r for r in rows if r["op"] in API_OPS and r["B"] == B]
+
+
+def _api_section(result):
+    """The report's section against Pinocchio's batch API: text with threads and load, table."""
+    rows = _api_rows(result["rows"])
+    if not rows:
+        return []
+    loads = [r["load1"] for r in rows if r.get("load1") is not None]
+    load = f"{min(loads):.2f} to {max(loads):.2f}" if loads else "not available"
+    rest = [op for op in dict.fromkeys(r["op"] for r in result["rows"]) if op not in API_OPS]
+    text = (f"At B = {rows[0]['B']}: Pinocchio's batch API, `pin.rneaInParallel` / `pin.abaInParallel` "
+            f"(`num_threads` = 1 and 2, a `pin.ModelPool` of 2, column-major batches), against the GA "
+            "through the `Dynamics` interface with `numba.set_num_threads(1)` and `(2)`; ratio = GA / "
+            "Pinocchio's API at the same thread count, all columns of a row interleaved in the same "
+            f"process, min over repeats.  1-minute load average after these rows: {load} "
+            f"({result.get('machine', {}).get('cpu_count')} CPUs).  Forward dynamics of a robot with "
+            "mimic joints: \"–\" (`pin.abaInParallel` on Pinocchio's independent-joint model ignores the "
+            "coupling).")
+    if rest:
+        text += (f"  {', '.join(f'`{op}`' for op in rest)}: Pinocchio has no batch function; their "
+                 "anchor stays the per-call loop (first table).")
+    return ["## Against Pinocchio's batch API (1 and 2 threads)", "", text, "",
+            format_table(result["rows"], anchor="batch_api"), ""]
 
 
 def _ratio_pivot(rows):
@@ -196,7 +242,7 @@ def _load_note(result):
 
 
 def format_report(result):
-    """The whole result as markdown: ratios, full table, slopes, memory, warm-up, goals, machine.
+    """The whole result as markdown: both anchors' ratios, full table, slopes, memory, warm-up, goals, machine.
 
     Parameters
     ----------
@@ -211,8 +257,11 @@ def format_report(result):
     out = ["# motordyn benchmark: GA backend vs Pinocchio", "",
            "Ratios GA/Pinocchio (< 1: GA faster): GA per state through the `Dynamics` interface "
            "vs Pinocchio's raw call in a Python loop, same run, min over repeats.  \"1 thread\": "
-           "the GA with numba limited to one thread (Pinocchio's loop is single-threaded).", "",
-           _parallel_note(result) + " " + _load_note(result), "", _ratio_pivot(rows), "", "## All timings", "", format_table(rows), ""]
+           "the GA with numba limited to one thread (Pinocchio's loop is single-threaded).  The second "
+           "anchor, Pinocchio's batch API at 1 and 2 threads, is in the next section.", "",
+           _parallel_note(result) + " " + _load_note(result), "", "## Against Pinocchio's per-call loop", "",
+           _ratio_pivot(rows), "", *_api_section(result), "## All timings (per-call loop anchor)", "",
+           format_table(rows), ""]
     s = result.get("slopes")
     if s and s["ops"] and s["n"]:
         out += [f"## Scaling: log-log slope of cost per state vs n (chains n = {s['n']}, B = {s['B']})",
