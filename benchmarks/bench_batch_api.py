@@ -7,7 +7,8 @@ Per robot, at B = 10⁴ (µs per state, best of ``--repeat``; the GA and Pinocch
 row alternate, so a change of load hits both sides of a ratio alike):
 
 - ``τ``: ``motordyn.load(robot).inverse_dynamics`` against ``pin.rneaInParallel(threads,
-  pin.ModelPool, q, v, a, τ_out)`` (batches column-major, nq × B) at the same thread count,
+  pin.ModelPool, q, v, a, τ_out)`` (batches column-major, nq × B; the pool and the arrays are
+  :class:`motordyn.bench._batch_api.PinBatch`, the anchor of ``motordyn bench``) at the same thread count,
   1 and 2 threads (``numba.set_num_threads``), and against the ``pin.rnea`` Python loop;
 - forward dynamics: ``forward_dynamics`` against ``pin.abaInParallel`` likewise;
 - ``M`` and the Coriolis matrix: Pinocchio has no batch function; the anchor is the
@@ -42,6 +43,8 @@ except ImportError:                                          # a checkout, not i
 import numba
 import pinocchio as pin
 
+from motordyn.bench._batch_api import PinBatch, has_batch_api
+
 B = 10_000
 
 
@@ -66,9 +69,7 @@ def batch_rows(name, repeat):
     tau = ga.inverse_dynamics(q, v, a)
     qp, vp, ap, tp = pr._qs(q), pr._vs(v), pr._vs(a), pr._vs(tau)
     m, d = pr.model, pr.model.createData()
-    pool = pin.ModelPool(m, 2)
-    Qc, Vc, Ac, Tc = (np.asfortranarray(x.T) for x in (qp, vp, ap, tp))
-    out = np.zeros((m.nv, B), order="F")
+    batch = PinBatch(m, qp, vp, ap, tp)                      # pool of 2, column-major (nq, B) / (nv, B)
 
     def loop(fn, *xs):
         def run():
@@ -81,11 +82,11 @@ def batch_rows(name, repeat):
         [loop(pin.rnea, qp, vp, ap), loop(pin.crba, qp), loop(pin.computeCoriolisMatrix, qp, vp)], repeat)
     for th in (1, 2):
         numba.set_num_threads(th)
-        fd_ok = not ga.model.mimic_names                     # pin.aba of a mimic robot is another model
-        fns = [lambda: pin.rneaInParallel(th, pool, Qc, Vc, Ac, out), lambda: ga.inverse_dynamics(q, v, a),
+        fd_ok = has_batch_api("forward_dynamics", bool(ga.model.mimic_names))   # not for a mimic robot
+        fns = [batch.call("inverse_dynamics", th), lambda: ga.inverse_dynamics(q, v, a),
                lambda: ga.mass_matrix(q), lambda: ga.coriolis_matrix(q, v)]
         if fd_ok:
-            fns += [lambda: pin.abaInParallel(th, pool, Qc, Vc, Tc, out), lambda: ga.forward_dynamics(q, v, tau)]
+            fns += [batch.call("forward_dynamics", th), lambda: ga.forward_dynamics(q, v, tau)]
         res = _best(fns, repeat)
         r[f"tau_api{th}"], r[f"tau_ga{th}"], r[f"M_ga{th}"], r[f"C_ga{th}"] = res[:4]
         if fd_ok:

@@ -3,10 +3,13 @@
 import json
 import math
 
+import numpy as np
 import pytest
 
 from motordyn import bench
 from motordyn import cli
+from motordyn.bench import _batch_api
+from motordyn.bench._measure import _Robot, _states
 
 TINY = dict(robots=("planar_2dof", 3), batches=(1, 4), ops=("inverse_dynamics", "mass_matrix"),
             quick=True, repeat=1, min_time=0.0, memory=False, cold_compile=False)
@@ -37,7 +40,8 @@ def test_rows(tiny):
 def test_report_and_files(tiny):
     result, out = tiny
     text = bench.format_report(result)
-    for head in ("ratio GA/Pin", "## Goals", "## Machine", "## Warm-up"):
+    for head in ("ratio GA/Pin", "## Goals", "## Machine", "## Warm-up", "## Against Pinocchio's batch API",
+                 "Pin API 2 threads µs/state"):
         assert head in text
     assert {g["key"] for g in result["goals"]} == {g[0] for g in bench.GOALS}
     assert all(g["status"] == "n/a" for g in result["goals"])   # no ur5, chains, memory here
@@ -86,3 +90,97 @@ def test_cli_bench_json(monkeypatch, capsys):
     assert cli.main(["bench", "--quick", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert {r["robot"] for r in result["rows"]} == {"planar_2dof"}
+
+
+# ---------------------------------------------------------------------------- the batch-API anchor
+API_KEYS = ("pin_api1_us_per_state", "ga1_us_per_state", "pin_api2_us_per_state", "ga2_us_per_state")
+
+
+def test_batch_api_columns_of_a_run(tiny):
+    rows = tiny[0]["rows"]
+    Bmax = max(r["B"] for r in rows)
+    api = [r for r in rows if r["op"] == "inverse_dynamics" and r["B"] == Bmax]
+    assert len(api) == 2                                # one per robot
+    for r in api:
+        for key in API_KEYS:
+            assert math.isfinite(r[key]) and r[key] > 0, (key, r)
+        assert r["ratio_api1"] == pytest.approx(r["ga1_us_per_state"] / r["pin_api1_us_per_state"])
+        assert r["ratio_api2"] == pytest.approx(r["ga2_us_per_state"] / r["pin_api2_us_per_state"])
+    for r in rows:
+        if r not in api:                                # mass_matrix has no batch function; B=1 is small
+            assert all(r[k] is None for k in ("pin_api1_us_per_state", "ratio_api1", "ga2_us_per_state",
+                                              "pin_api2_us_per_state", "ratio_api2")), r
+
+
+def test_batch_api_row_fields_are_ga_over_pinocchio():
+    t = dict(ga=9e-6, pin=8e-6, ga1=1e-6, api1=4e-6, ga2=3e-6, api2=2e-6)     # seconds per state
+    f = _batch_api.row_fields(t)
+    assert f["pin_api1_us_per_state"] == pytest.approx(4.0) and f["pin_api2_us_per_state"] == pytest.approx(2.0)
+    assert f["ga2_us_per_state"] == pytest.approx(3.0) and "ga1_us_per_state" not in f   # the row has it
+    assert f["ratio_api1"] == pytest.approx(0.25) and f["ratio_api2"] == pytest.approx(1.5)
+    none = _batch_api.row_fields(dict(ga=9e-6, pin=8e-6, ga1=1e-6))          # no batch API for this op
+    assert set(none) == set(f) and all(v is None for v in none.values())
+    assert set(f) <= set(bench.COLUMNS)
+
+
+def test_pinocchio_batch_api_computes_the_loop(tmp_path):
+    import pinocchio as pin
+    robot = _Robot("ur5", "ur5")
+    _, P = _states(robot, 5, seed=3)
+    batch = _batch_api.PinBatch(robot.model, P["q"], P["v"], P["a"], P["tau"])
+    assert batch.states["q"].flags.f_contiguous and batch.states["q"].shape == (robot.model.nq, 5)
+    for op, fn, last in (("inverse_dynamics", pin.rnea, "a"), ("forward_dynamics", pin.aba, "tau")):
+        for threads in (1, 2):
+            batch.out[:] = 0.0
+            batch.call(op, threads)()
+            ref = np.stack([fn(robot.model, robot.data, q, v, x).copy()
+                            for q, v, x in zip(P["q"], P["v"], P[last])], axis=1)
+            np.testing.assert_allclose(batch.out, ref, rtol=1e-9, atol=1e-12)
+
+
+def test_batch_api_calls_and_the_mimic_rule():
+    panda = _Robot("panda", "panda")                   # a mimic finger joint
+    assert panda.ga.model.mimic_names
+    _, P = _states(panda, 3, seed=0)
+    ga = lambda: None                                  # noqa: E731
+    assert _batch_api.calls("forward_dynamics", panda, P, ga, (1, 2)) == {}
+    assert _batch_api.calls("mass_matrix", panda, P, ga, (1, 2)) == {}
+    assert set(_batch_api.calls("inverse_dynamics", panda, P, ga, (1, 2))) == {"ga1", "api1", "ga2", "api2"}
+    assert _batch_api.has_batch_api("forward_dynamics", mimic=False)
+    assert not _batch_api.has_batch_api("forward_dynamics", mimic=True)
+
+
+def test_with_threads_sets_and_restores_numba_threads():
+    numba = pytest.importorskip("numba")
+    before = numba.get_num_threads()
+    for t in _batch_api.thread_counts():
+        assert _batch_api.with_threads(numba.get_num_threads, t)() == t
+        assert numba.get_num_threads() == before
+
+
+def test_batch_api_table_and_report_text():
+    base = dict(robot="ur5", n=6, B=10000, pin_us_per_call=3.0, ga_us_per_state=0.3, ratio=0.1, load1=1.25,
+                ga1_us_per_state=0.4, pin_api1_us_per_state=0.8, ratio_api1=0.5, ga2_us_per_state=0.25,
+                pin_api2_us_per_state=0.5, ratio_api2=0.5, ratio1=0.13, pin_iface_us_per_state=None,
+                ga_numpy_us_per_state=None, rel_err=1e-16)
+    rows = [dict(base, op="inverse_dynamics", ratio_api1=0.49, ratio_api2=0.51),
+            dict(base, op="forward_dynamics", pin_api1_us_per_state=None, pin_api2_us_per_state=None,
+                 ga2_us_per_state=None, ratio_api1=None, ratio_api2=None),       # a mimic robot
+            dict(base, op="mass_matrix"), dict(base, op="inverse_dynamics", B=100, ratio_api1=7.0)]
+    table = bench.format_table(rows, anchor="batch_api").splitlines()
+    head = [c.strip() for c in table[0].strip("|").split("|")]
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in table[2:]]
+    assert len(cells) == 2                             # the API ops at the largest batch only
+    tau, fd = (dict(zip(head, c)) for c in cells)
+    assert tau["ratio 1 thread"] == "0.49" and tau["ratio 2 threads"] == "0.51"
+    assert tau["Pin API 1 thread µs/state"] == "0.8" and tau["GA 1 thread µs/state"] == "0.4"
+    assert tau["Pin API 2 threads µs/state"] == "0.5" and tau["GA 2 threads µs/state"] == "0.25"
+    assert tau["Pin loop µs/call"] == "3" and tau["load"] == "1.25"
+    assert fd["ratio 1 thread"] == "–" and fd["Pin API 2 threads µs/state"] == "–"
+    with pytest.raises(ValueError, match="anchor"):
+        bench.format_table(rows, anchor="nope")
+    text = bench.format_report(dict(rows=rows, machine=dict(cpu_count=2), goals=[]))
+    assert "## Against Pinocchio's per-call loop" in text and "## Against Pinocchio's batch API" in text
+    assert "`num_threads` = 1 and 2" in text and "`numba.set_num_threads(1)` and `(2)`" in text
+    assert "load average after these rows: 1.25 to 1.25 (2 CPUs)" in text
+    assert "`mass_matrix`: Pinocchio has no batch function" in text
