@@ -2,14 +2,14 @@
 
 Every number is a cost per state (GA: one batched call through the public
 :class:`~motordyn.Dynamics` interface, divided by the batch size ``B``) or per call
-(Pinocchio: the raw ``pin.*`` functions called in a Python loop over the same ``B``
-states, divided by ``B``), measured back to back in one process, so that the
-*ratio* ``ga / pin`` is meaningful on a shared, noisy machine where absolute times
-are not.  Each time is the minimum over repeats (``timeit``; the repeats of the two
-sides are interleaved); numba is warmed up first and the compile / cache-load time is
-reported separately.
+(Pinocchio, two anchors: the raw ``pin.*`` functions called in a Python loop over the
+same ``B`` states, divided by ``B``, and Pinocchio's batch API, below), measured back to
+back in one process, so that the *ratio* ``ga / pin`` is meaningful on a shared, noisy
+machine where absolute times are not.  Each time is the minimum over repeats
+(``timeit``; the repeats of the two sides are interleaved); numba is warmed up first and
+the compile / cache-load time is reported separately.
 
-What the Pinocchio side times, per state (``model, data`` from
+What the Pinocchio loop times, per state (``model, data`` from
 ``pin.buildModelFromUrdf``; ``q`` in Pinocchio's configuration format, prepared
 before timing; results are not copied out, which favours Pinocchio):
 
@@ -22,6 +22,25 @@ before timing; results are not copied out, which favours Pinocchio):
                          ``g = pin.computeGeneralizedGravity``; ``C = pin.computeCoriolisMatrix(q, qd)``;
                          ``g - C.T @ qd``  (``∂H/∂q = g - Cᵀ q̇``, ``∂H/∂p = q̇``)
 =======================  ==================================================================
+
+The second anchor is Pinocchio's own batch API, timed at the largest batch (``B = 10⁴`` in
+the full run, the quick run's largest) for the two terms that have one; the model pool
+(``pin.ModelPool(model, 2)``) and the column-major (Fortran-ordered) batches ``q`` of shape
+``(model.nq, B)`` and ``v, a, tau, out`` of shape ``(model.nv, B)`` are prepared before
+timing (:class:`motordyn.bench._batch_api.PinBatch`):
+
+=======================  ==================================================================
+``inverse_dynamics``     ``pin.rneaInParallel(t, pool, q, v, a, out)``, ``t`` = 1 and 2 threads
+``forward_dynamics``     ``pin.abaInParallel(t, pool, q, v, tau, out)``, ``t`` = 1 and 2 threads;
+                         not for a robot with mimic joints (Pinocchio's model of independent
+                         joints ignores the coupling): "–"
+=======================  ==================================================================
+
+against the same GA call with ``numba.set_num_threads(t)``.  ``mass_matrix``,
+``coriolis_matrix`` and ``hamiltonian_gradient`` have no batch function in Pinocchio: their
+anchor stays the loop.  All calls of one row (GA at the default thread count and at 1 and
+2 threads, the loop, the batch API at 1 and 2 threads) are interleaved in one ``timeit``
+round robin, and the row records the 1-minute load average after them.
 
 The same run also times ``motordyn.load(src, "pinocchio")`` (the Pinocchio backend behind
 the ``Dynamics`` interface, with its conversions; up to ``iface_max_batch`` states) and,
@@ -105,10 +124,17 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
         ``rows``: list of dict with keys ``robot, n, op, B, ga_us_per_state,
         pin_us_per_call, ratio`` (``= ga_us_per_state / pin_us_per_call``),
         ``ga1_us_per_state`` and ``ratio1`` (the GA with numba limited to one thread, for
-        batches that use the parallel drivers: the per-core comparison),
+        batches that use the parallel drivers and for the batch-API rows: the per-core
+        comparison),
         ``pin_iface_us_per_state`` and ``ga_numpy_us_per_state`` (``None`` where not
         timed), ``rel_err`` (GA vs raw Pinocchio at the first state) and ``load1`` (the
-        machine's 1-minute load average after the measurement);
+        machine's 1-minute load average after the measurement); at the largest batch, for
+        ``inverse_dynamics`` and ``forward_dynamics`` (not of a mimic robot), the batch-API
+        anchor: ``pin_api1_us_per_state`` and ``pin_api2_us_per_state`` (Pinocchio's
+        ``*InParallel`` on 1 and 2 threads), ``ga2_us_per_state`` (the GA on 2 numba
+        threads; its 1-thread time is ``ga1_us_per_state``), ``ratio_api1 =
+        ga1_us_per_state / pin_api1_us_per_state`` and ``ratio_api2 = ga2_us_per_state /
+        pin_api2_us_per_state`` (``None`` elsewhere);
         ``slopes`` (:func:`slopes`); ``memory`` (``{op: dict}`` of :func:`peak_memory`, or
         ``None``); ``warmup`` (:func:`warmup` in this process), ``compile``
         (:func:`compile_times` cold, or ``None``); ``goals`` (:func:`evaluate_goals`);
