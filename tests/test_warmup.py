@@ -1,0 +1,43 @@
+"""``motordyn warmup``: every compiled kernel has a warm-up task, and the tasks fill numba's cache."""
+import pytest
+
+pytest.importorskip("numba")
+
+from motordyn.cli.main import main  # noqa: E402
+from motordyn.dynamics import kernels as K, kernels_aba as KA, kernels_derivatives as KD  # noqa: E402
+from motordyn.dynamics import warmup  # noqa: E402
+
+
+def test_every_driver_has_a_task():
+    drivers = set(K.SERIAL) | set(KA.SERIAL) | set(KD.SERIAL)
+    assert drivers | {"rollout"} == set(warmup.TASKS)
+    assert len(warmup.TASKS) == len(set(warmup.TASKS))
+
+
+@pytest.mark.parametrize("task", ["momenta", "energies"])
+def test_a_task_compiles_its_serial_and_parallel_drivers(task):
+    warmup.warm_task(task)
+    assert K.SERIAL[task].signatures and K.PARALLEL[task].signatures
+
+
+def test_warm_in_a_worker_process():
+    seen = []
+    res = warmup.warm(1, tasks=("momenta",), progress=lambda t, s: seen.append(t))
+    assert res["processes"] == 1 and set(res["tasks"]) == {"momenta"} and seen == ["momenta"]
+    assert res["tasks"]["momenta"] > 0 and res["total_s"] >= res["tasks"]["momenta"]
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: warmup.warm_task("nope"), "task: unknown warm-up task 'nope'"),
+    (lambda: warmup.warm(1, tasks=("rnea", "nope")), "tasks: unknown warm-up task"),
+    (lambda: warmup.warm(0), "processes: expected at least 1"),
+])
+def test_bad_arguments_are_named(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_cli_refuses_zero_processes(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["warmup", "--processes", "0"])
+    assert e.value.code == 2 and "--processes" in capsys.readouterr().err
