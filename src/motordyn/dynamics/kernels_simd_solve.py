@@ -50,6 +50,16 @@ def mass_lanes(L, h, Io, rb, mc, nw, Mb):
 
 
 @njit(inline="always", **JIT)
+def schur_lanes(Mb, U, i, j, nw, out):
+    """``out = M_ij - Σ_{k>j} U_ik U_jk`` of every lane (the entry of ``M`` left for column ``j``)."""
+    for w in range(nw):
+        out[w] = Mb[i, j, w]
+    for k in range(j + 1, Mb.shape[0]):
+        for w in range(nw):
+            out[w] -= U[i, k, w] * U[j, k, w]
+
+
+@njit(inline="always", **JIT)
 def cholesky_lanes(Mb, nw, U, lo, hi):
     """Leaves-first ``M = U Uᵀ`` of every lane into ``U`` (nv, nv, W); ``lo``, ``hi`` its diagonal range.
 
@@ -63,11 +73,7 @@ def cholesky_lanes(Mb, nw, U, lo, hi):
     for w in range(nw):
         lo[w], hi[w] = np.inf, 0.0
     for j in range(n - 1, -1, -1):
-        for w in range(nw):
-            d[w] = Mb[j, j, w]
-        for k in range(j + 1, n):
-            for w in range(nw):
-                d[w] -= U[j, k, w] * U[j, k, w]
+        schur_lanes(Mb, U, j, j, nw, d)
         for w in range(nw):
             if not d[w] > 0.0:
                 bad[w], d[w] = True, 1.0
@@ -75,11 +81,7 @@ def cholesky_lanes(Mb, nw, U, lo, hi):
             U[j, j, w] = d[w]
             lo[w], hi[w] = min(lo[w], d[w]), max(hi[w], d[w])
         for i in range(j):
-            for w in range(nw):
-                acc[w] = Mb[i, j, w]
-            for k in range(j + 1, n):
-                for w in range(nw):
-                    acc[w] -= U[i, k, w] * U[j, k, w]
+            schur_lanes(Mb, U, i, j, nw, acc)
             for w in range(nw):
                 U[i, j, w] = acc[w] / d[w]
     for w in range(nw):
