@@ -78,8 +78,7 @@ def batch_rows(name, repeat):
         return run
 
     r = {}
-    r["tau_loop"], r["M_loop"], r["C_loop"] = _best(
-        [loop(pin.rnea, qp, vp, ap), loop(pin.crba, qp), loop(pin.computeCoriolisMatrix, qp, vp)], repeat)
+    loops = [loop(pin.rnea, qp, vp, ap), loop(pin.crba, qp), loop(pin.computeCoriolisMatrix, qp, vp)]
     for th in (1, 2):
         numba.set_num_threads(th)
         fd_ok = has_batch_api("forward_dynamics", bool(ga.model.mimic_names))   # not for a mimic robot
@@ -87,10 +86,12 @@ def batch_rows(name, repeat):
                lambda: ga.mass_matrix(q), lambda: ga.coriolis_matrix(q, v)]
         if fd_ok:
             fns += [batch.call("forward_dynamics", th), lambda: ga.forward_dynamics(q, v, tau)]
-        res = _best(fns, repeat)
+        res = _best(fns + (loops if th == 1 else []), repeat)    # the loops interleaved with the 1-thread GA
         r[f"tau_api{th}"], r[f"tau_ga{th}"], r[f"M_ga{th}"], r[f"C_ga{th}"] = res[:4]
         if fd_ok:
-            r[f"fd_api{th}"], r[f"fd_ga{th}"] = res[4:]
+            r[f"fd_api{th}"], r[f"fd_ga{th}"] = res[4:6]
+        if th == 1:
+            r["tau_loop"], r["M_loop"], r["C_loop"] = res[-3:]
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     return r
 
