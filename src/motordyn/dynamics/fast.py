@@ -10,6 +10,7 @@ numpy reference computes the term instead (one warning, :class:`KernelFallbackWa
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -186,7 +187,7 @@ class FastGADynamics(GADynamics):
     @writes_into(bounded=True)
     def _mass(self, q, out=None):
         shape = (len(q), self.nv, self.nv)
-        zeroed = out is None and 8 * np.prod(shape) > FRESH_PAGES_BYTES
+        zeroed = out is None and 8 * math.prod(shape) > FRESH_PAGES_BYTES
         out = np.zeros(shape) if zeroed else np.empty(shape) if out is None else out
         return out if self._run("mass_matrix", q, (), (out, zeroed)) else self._reference(GADynamics._mass, q)
 
