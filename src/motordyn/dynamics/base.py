@@ -357,6 +357,18 @@ def writes_into(impl=None, *, bounded=False):
     ``bounded=True`` says more: the term's working memory does not grow with B beyond its
     inputs and ``out`` (a compiled kernel with per-block scratch), so a batch runs in one
     call, not in chunks.  Used bare (``@writes_into``) or with the keyword.
+
+    Parameters
+    ----------
+    impl : callable, optional
+        The term (a backend's ``_rnea``, ``_mass``, …) when used bare.
+    bounded : bool, optional
+        Whether its working memory stays bounded whatever the batch size (default False).
+
+    Returns
+    -------
+    callable
+        ``impl`` marked (``writes_into = True``, ``bounded``), or the decorator that marks it.
     """
     def mark(f):
         f.writes_into, f.bounded = True, bounded
