@@ -159,10 +159,10 @@ def asm_counts():
     ga = motordyn.load("ur5")
     x = ga._inputs(q=ga.random_configuration(0, 2), v=np.zeros((2, ga.nv)), a=np.zeros((2, ga.nv)))[0]
     n, ops = ga.nv, re.compile(r"^\s*v(?:add|sub|mul|fn?madd\d*|fn?msub\d*)(pd|sd)\s+(.*)$")
-    args = {"rnea": (x[0], ga._motors(x[0]), x[1], x[2], ga._rb, np.empty((2, n))),
-            "mass_matrix": (x[0], ga._motors(x[0]), ga._rb, np.empty((2, n, n)), False),
-            "coriolis": (x[0], ga._motors(x[0]), x[1], ga._rb, np.empty((2, n, n))),
-            "forward": (x[0], ga._motors(x[0]), x[1], x[2], ga._rb, np.empty((2, n)), np.empty((2, 2)))}
+    args = {"rnea": (x[0], ga._motors(x[0]), x[1], x[2], ga._pk, np.empty((2, n))),
+            "mass_matrix": (x[0], ga._motors(x[0]), ga._pk, np.empty((2, n, n)), False),
+            "coriolis": (x[0], ga._motors(x[0]), x[1], ga._pk, np.empty((2, n, n))),
+            "forward": (x[0], ga._motors(x[0]), x[1], x[2], ga._pk, np.empty((2, n)), np.empty((2, 2)))}
     out = {}
     for name, a in args.items():
         fresh = njit(**(BLOCK_JIT if name in DRIVERS else JIT))(K.SERIAL[name].py_func)

@@ -293,3 +293,21 @@ def test_unknown_robot():
 def test_unknown_backend():
     with pytest.raises(ValueError, match="^backend: .*'matlab'"):
         motordyn.load("planar_2dof", backend="matlab")
+
+
+#: (lo, hi) rows around every branch of the rule: pivots not positive or not finite, a ratio at,
+#: just over and far over the √MAX_CONDITION bound, one whose square overflows
+RULE_ROWS = [(1.0, 1.0), (0.0, 1.0), (-1.0, 1.0), (np.nan, 1.0), (1.0, np.nan), (1.0, np.inf), (np.inf, np.inf),
+             (1e-6, 1.0), (1e-6 * (1 - 1e-15), 1.0), (1e-7, 1.0), (1e-300, 1e300), (5e-324, 1.0), (2.0, 3.0)]
+
+
+@pytest.mark.parametrize("size", [1, 3, 40])
+def test_refused_any_is_the_diagonal_rule(size):
+    """The small-batch path of refused_any (Python floats) and the numpy rule refuse the same states."""
+    from motordyn.dynamics.solve import SMALL_BATCH, diagonal_rule, refused_any
+    assert (size > SMALL_BATCH) == (size == 40)
+    rng = np.random.default_rng(7)
+    for row in RULE_ROWS:
+        diag = np.tile(rng.uniform(0.5, 2.0, 2), (size, 1))
+        diag[rng.integers(size)] = row
+        assert refused_any(diag) == bool(diagonal_rule(diag[:, 0], diag[:, 1]).any()), row

@@ -8,6 +8,8 @@ difference is bounded by ``cond(M)`` times the rounding error; the test requires
 a residual ``|M_ref x_fast - b|`` within 1e-12 of ``|M| |x| + |b|``.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -144,3 +146,16 @@ def test_singular_mass_matrix_is_refused_by_both():
             dyn.forward_dynamics(q, np.ones_like(q), np.ones_like(q))
         with pytest.raises(motordyn.SingularMassMatrixError):
             dyn.velocities(q[1], np.ones(4))
+
+
+@pytest.mark.parametrize("source", ["ur5", "panda", "solo12"])
+def test_packed_robot_unpacks_to_the_same_arrays(source):
+    """The drivers' two packed arrays (kernels_robot.pack) unpack (robot) to every field of the Robot."""
+    from motordyn.dynamics.kernels_robot import pack, robot
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rb = motordyn.load(source)._rb
+    back = robot(pack(rb))
+    for field in rb._fields:
+        a, b = np.asarray(getattr(rb, field)), np.asarray(getattr(back, field))
+        assert a.shape == b.shape and np.array_equal(a, b), field

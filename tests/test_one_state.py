@@ -71,7 +71,7 @@ def test_drivers_run_at_their_compiled_entry_point(solo, monkeypatch):
     assert entry is not K.SERIAL["rnea"] and callable(entry)
     np.testing.assert_array_equal(solo.inverse_dynamics(q, v, v), first)   # through the entry point
     out, qn = np.empty_like(first), solo._inputs(q=q)[0][0]             # (quaternions normalized)
-    K.SERIAL["rnea"](qn, solo._motors(qn), v, v, solo._rb, out)
+    K.SERIAL["rnea"](qn, solo._motors(qn), v, v, solo._pk, out)
     np.testing.assert_array_equal(out, first)
 
 

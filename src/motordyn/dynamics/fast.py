@@ -20,7 +20,7 @@ from motordyn.dynamics import kernels as K
 from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
-from motordyn.dynamics.solve import diagonal_rule, refuse
+from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga import GADynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
@@ -68,9 +68,16 @@ LINE_KINDS = {"revolute": TURN, "continuous": TURN, "prismatic": SLIDE}
 
 
 def _canonical(x):
-    """``x`` as a C-contiguous, writable float64 array (one compiled signature per driver)."""
+    """``x`` as a C-contiguous, aligned, writable float64 array (one compiled signature per driver)."""
+    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.carray:
+        return x                                      # the common case, in 0.1 µs
     x = np.ascontiguousarray(x, dtype=np.float64)
     return x if x.flags.writeable else x.copy()
+
+
+_F64 = np.dtype(np.float64)
+#: driver name → its (serial, parallel) compilations
+_DRIVERS = {name: (m.SERIAL[name], m.PARALLEL[name]) for m in (K, KA, KD) for name in m.SERIAL}
 
 
 def _robot(model, col, Gc, Gr):
@@ -124,10 +131,14 @@ class FastGADynamics(GADynamics):
     def __init__(self, model):
         super().__init__(model)
         self._rb, self._numpy_motors = _robot(model, self.col, self.Gc, self.Gr)
+        self._pk = K.pack(self._rb)                    # what the drivers take
+        self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
 
     # ------------------------------------------------------------ calling the kernels
     def _motors(self, q):
         """Joint motors ``F Q(q) F̃`` of the joints the kernels do not know, (B, k, 8)."""
+        if not self._numpy_motors:
+            return self._em1 if len(q) == 1 else np.empty((len(q), 0, 8))
         Em = np.empty((len(q), len(self._numpy_motors), 8))
         for k, (i, j, iq) in enumerate(self._numpy_motors):
             F = self.model.frames[i]
@@ -142,10 +153,9 @@ class FastGADynamics(GADynamics):
         """
         if name in _FAILED:
             return False
-        drivers = next((m for m in (K, KA, KD) if name in m.SERIAL), K)
-        kernel = (drivers.PARALLEL if len(q) >= PARALLEL_BATCH else drivers.SERIAL)[name]
+        kernel = _DRIVERS[name][len(q) >= PARALLEL_BATCH]
         q = _canonical(q)
-        args = (q, self._motors(q), *map(_canonical, inputs), self._rb, *outputs)
+        args = (q, self._motors(q), *map(_canonical, inputs), self._pk, *outputs)
         entry = _READY.get(kernel)
         if entry is not None:
             entry(*args)
@@ -171,7 +181,8 @@ class FastGADynamics(GADynamics):
 
     def _check(self, q, diag):
         """Raise, by the one rule of :mod:`motordyn.dynamics.solve`, where the Cholesky diagonal shows a bad M."""
-        refuse(q, diagonal_rule(diag[:, 0], diag[:, 1]), self.source)
+        if refused_any(diag):
+            refuse(q, diagonal_rule(diag[:, 0], diag[:, 1]), self.source)
 
     # ------------------------------------------------------------ terms
     @writes_into(bounded=True)
@@ -201,7 +212,7 @@ class FastGADynamics(GADynamics):
         out = np.empty((len(q), self.nv)) if out is None else out
         diag = np.empty((len(q), 2))
         if (aba_applies(self, ABA_MIN_DOF_COMPILED) and self._run("aba", q, (v, tau), (out, diag))
-                and not diagonal_rule(diag[:, 0], diag[:, 1]).any()):
+                and not refused_any(diag)):
             return out                                # a refused pivot: the Cholesky route decides
         if not self._run("forward", q, (v, tau), (out, diag)):
             return self._reference(GADynamics._forward, q, v, tau)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import types
-from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
@@ -33,16 +32,7 @@ from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, a
 from motordyn.dynamics.kernels_simd import (BLOCK_JIT, DRIVERS as SIMD_DRIVERS, coriolis_block, rnea_block,
                                             subtree_masses)
 from motordyn.dynamics.kernels_simd_solve import DRIVERS as SOLVE_DRIVERS
-
-#: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
-#: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
-#: (other joints: coordinates from ``q[jq_i]``, joint frame ``frames[i]``), ``motor`` index into ``Em``,
-#: columns ``cstart`` (nb + 1,) of each body, ``cbody`` (n_cols,), home lines ``screws``
-#: (n_cols, 6), coupling ``v_c = gm_c v[gi_c]``, ``ident`` (G is the identity), body
-#: ``mass``, ``com``, ``Ic``, gravity screw ``Gr`` = [0; g] and ``g``.
-Robot = namedtuple("Robot", "parent kind jq jmu joff frames motor cstart cbody screws gi gm ident "
-                            "mass com Ic Gr g")
-
+from motordyn.dynamics.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported
 
 # ------------------------------------------------------------------ kinematics, columns
 @njit(inline="always", **JIT)
@@ -284,15 +274,18 @@ def energies1(q, Em, v, rb, T, V):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def hamilton(Q, Em, P, rb, dq, pd, qd, diag):
+    def hamilton(Q, Em, P, pk, dq, pd, qd, diag):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = hamilton1(Q[b], Em[b], P[b], rb, dq[b], pd[b], qd[b])
 
-    def momenta(Q, Em, V, rb, out):
+    def momenta(Q, Em, V, pk, out):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             momenta1(Q[b], Em[b], V[b], rb, out[b])
 
-    def energies(Q, Em, V, rb, T, Vout):
+    def energies(Q, Em, V, pk, T, Vout):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
@@ -302,7 +295,7 @@ def _drivers():
 
 
 #: the files every compiled driver inlines from (their digest names the cached drivers)
-SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_simd.py", "kernels_simd_solve.py")
+SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_robot.py", "kernels_simd.py", "kernels_simd_solve.py")
 
 
 def compiled(fns, extra=(), flags=None):

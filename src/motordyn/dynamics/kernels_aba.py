@@ -19,6 +19,7 @@ from numba import njit, prange
 from motordyn.dynamics.kernels import columns, compiled, kinematics, twists
 from motordyn.dynamics.kernels_algebra import (JIT, add_into, apply_N, bracket, cholesky_solve,
                                                cobracket_add, dot6, inertia_matrix, matvec6, zero)
+from motordyn.dynamics.kernels_robot import robot
 
 
 @njit(inline="always", **JIT)
@@ -117,7 +118,8 @@ def aba1(q, Em, v, tau, rb, qdd):
 
 def _drivers():
     """Serial and parallel batch loops over :func:`aba1`."""
-    def aba(Q, Em, V, Tau, rb, out, diag):
+    def aba(Q, Em, V, Tau, pk, out, diag):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = aba1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
 

@@ -28,6 +28,7 @@ from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, com
 from motordyn.dynamics.kernels_algebra import (JIT, add_into, add_into2, apply_N, bracket,
                                                cholesky_factor, cholesky_subst, dot6, gp,
                                                rotation_translation, zero2)
+from motordyn.dynamics.kernels_robot import robot
 
 
 # ------------------------------------------------------------------ ∂τ/∂q, ∂τ/∂v in columns
@@ -387,28 +388,34 @@ def jacobians_dot1(q, Em, v, rb, local, J):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def rnea_derivatives(Q, Em, V, A, rb, dq, dv):
+    def rnea_derivatives(Q, Em, V, A, pk, dq, dv):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             rnea_derivatives1(Q[b], Em[b], V[b], A[b], rb, dq[b], dv[b])
 
-    def gravity_derivative(Q, Em, rb, dg):
+    def gravity_derivative(Q, Em, pk, dg):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             gravity_derivative1(Q[b], Em[b], rb, dg[b])
 
-    def forward_derivatives(Q, Em, V, Tau, rb, dq, dv, Minv, diag):
+    def forward_derivatives(Q, Em, V, Tau, pk, dq, dv, Minv, diag):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = forward_derivatives1(Q[b], Em[b], V[b], Tau[b], rb, dq[b], dv[b], Minv[b])
 
-    def hamiltonian_blocks(Q, Em, P, rb, Minv, K, dg, kin, rho, rho_v, diag):
+    def hamiltonian_blocks(Q, Em, P, pk, Minv, K, dg, kin, rho, rho_v, diag):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = hamiltonian_blocks1(Q[b], Em[b], P[b], rb, Minv[b], K[b], dg[b],
                                                          kin[b], rho[b], rho_v[b])
 
-    def jacobians(Q, Em, rb, local, J):
+    def jacobians(Q, Em, pk, local, J):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             jacobians1(Q[b], Em[b], rb, local, J[b])
 
-    def jacobians_dot(Q, Em, V, rb, local, J):
+    def jacobians_dot(Q, Em, V, pk, local, J):
+        rb = robot(pk)
         for b in prange(Q.shape[0]):
             jacobians_dot1(Q[b], Em[b], V[b], rb, local, J[b])
 

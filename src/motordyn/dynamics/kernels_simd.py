@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
+from motordyn.dynamics.kernels_robot import robot
 
 #: compile options of the block drivers (:mod:`motordyn.dynamics.kernels` compiles them so; the
 #: inlined functions below take the flags of the driver they are inlined into): strict IEEE
@@ -413,19 +414,22 @@ def subtree_masses(rb):
 
 def _drivers():
     """``rnea``, ``mass_matrix`` and ``coriolis`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
-    def rnea(Q, Em, V, A, rb, out):
+    def rnea(Q, Em, V, A, pk, out):
+        rb = robot(pk)
         B = Q.shape[0]
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
             rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out)
 
-    def mass_matrix(Q, Em, rb, out, zeroed):
+    def mass_matrix(Q, Em, pk, out, zeroed):
+        rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
             mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, zeroed)
 
-    def coriolis(Q, Em, V, rb, out):
+    def coriolis(Q, Em, V, pk, out):
+        rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from motordyn.dynamics.kernels_robot import robot
 from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, columns_block, composite_block,
                                             dot6_at, kinematics_block, rnea_lanes, subtree_masses)
 
@@ -166,13 +167,15 @@ def mass_solve_block(Q, Em, Bv, rb, mc, b0, nw, out, diag):
 
 def _drivers():
     """``forward`` and ``mass_solve`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
-    def forward(Q, Em, V, Tau, rb, out, diag):
+    def forward(Q, Em, V, Tau, pk, out, diag):
+        rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
             forward_block(Q, Em, V, Tau, rb, mc, b0, min(WIDTH, B - b0), out, diag)
 
-    def mass_solve(Q, Em, Bv, rb, out, diag):
+    def mass_solve(Q, Em, Bv, pk, out, diag):
+        rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["MAX_CONDITION", "SingularMassMatrixError", "cholesky_solve", "singular_states", "refuse",
-           "diagonal_rule"]
+           "diagonal_rule", "refused_any"]
 
 #: forward_dynamics / velocities refuse a mass matrix whose estimated condition number is larger
 MAX_CONDITION = 1e12
@@ -77,6 +77,37 @@ def diagonal_rule(lo, hi):
     with np.errstate(all="ignore"):
         ok = (lo > 0) & np.isfinite(hi) & ((hi / np.where(lo > 0, lo, 1.0)) ** 2 <= MAX_CONDITION)
     return ~ok
+
+
+#: up to this many states, :func:`refused_any` applies the rule on Python floats (0.3 µs for one
+#: state, against about 5 µs for numpy's ``errstate`` and ufuncs on arrays this small)
+SMALL_BATCH = 16
+
+
+def refused_any(diag):
+    """Whether :func:`diagonal_rule` refuses any state of ``diag``, the kernels' ``(lo, hi)`` rows.
+
+    The same rule, on Python floats for small batches (``r * r`` is what numpy's ``r ** 2``
+    computes, and overflows to inf alike).
+
+    Parameters
+    ----------
+    diag : ndarray, shape (B, 2)
+        Smallest and largest Cholesky diagonal entry of each state.
+
+    Returns
+    -------
+    bool
+    """
+    if len(diag) > SMALL_BATCH:
+        return bool(diagonal_rule(diag[:, 0], diag[:, 1]).any())
+    for lo, hi in diag.tolist():
+        if not lo > 0:                          # (a hi that is NaN or inf fails the ratio)
+            return True
+        r = hi / lo
+        if not r * r <= MAX_CONDITION:
+            return True
+    return False
 
 
 def singular_states(M):

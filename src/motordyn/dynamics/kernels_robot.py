@@ -1,0 +1,78 @@
+"""The robot's constant arrays as the compiled kernels see them: :class:`Robot`, packed in two arrays.
+
+Every kernel reads the model through one :class:`Robot` tuple of arrays; a batch driver
+takes it packed (:func:`pack`: one integer and one float array) and unpacks views of it
+(:func:`robot`) before its loop.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from motordyn.dynamics.kernels_algebra import JIT
+
+__all__ = ["Robot", "pack", "robot"]
+
+#: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
+#: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
+#: (other joints: coordinates from ``q[jq_i]``, joint frame ``frames[i]``), ``motor`` index into ``Em``,
+#: columns ``cstart`` (nb + 1,) of each body, ``cbody`` (n_cols,), home lines ``screws``
+#: (n_cols, 6), coupling ``v_c = gm_c v[gi_c]``, ``ident`` (G is the identity), body
+#: ``mass``, ``com``, ``Ic``, gravity screw ``Gr`` = [0; g] and ``g``.
+Robot = namedtuple("Robot", "parent kind jq jmu joff frames motor cstart cbody screws gi gm ident "
+                            "mass com Ic Gr g")
+
+#: :class:`Robot`'s integer fields in packed order (after the header ``(nb, nc)``; :func:`robot`
+#: cuts them at (nb, nb, nb, nb, nb + 1, nc, nc, 1) entries)
+PACKED_INT = ("parent", "kind", "jq", "motor", "cstart", "cbody", "gi", "ident")
+#: its float fields in packed order (cut at nb, nb, 8 nb, 6 nc, nc, nb, 3 nb, 9 nb, 6, 3 entries)
+PACKED_FLOAT = ("jmu", "joff", "frames", "screws", "gm", "mass", "com", "Ic", "Gr", "g")
+
+
+def pack(rb):
+    """A :class:`Robot` as two flat arrays ``(ints, floats)``, the drivers' argument (:func:`robot`).
+
+    A batch driver receives the robot as these two arrays, not as the 18 of :class:`Robot`:
+    numba unboxes each array of a call's arguments (about 45 ns apiece), and a one-state
+    call is short enough for that to count.  ``ints`` starts with ``(nb, nc)``.
+    """
+    nb, nc = len(rb.parent), len(rb.cbody)
+    ints = [np.array([nb, nc])] + [np.ravel(getattr(rb, f)).astype(np.int64) for f in PACKED_INT]
+    floats = [np.ravel(getattr(rb, f)).astype(np.float64) for f in PACKED_FLOAT]
+    return np.concatenate(ints), np.concatenate(floats)
+
+
+@njit(inline="always", **JIT)
+def _cut(a, o, n):
+    """``a[o:o + n]`` and the next offset."""
+    return a[o:o + n], o + n
+
+
+@njit(inline="always", **JIT)
+def robot(pk):
+    """The :class:`Robot` of views into the packed arrays ``pk = (ints, floats)`` of :func:`pack`."""
+    ri, rf = pk
+    nb, nc = ri[0], ri[1]
+    parent, o = _cut(ri, 2, nb)
+    kind, o = _cut(ri, o, nb)
+    jq, o = _cut(ri, o, nb)
+    motor, o = _cut(ri, o, nb)
+    cstart, o = _cut(ri, o, nb + 1)
+    cbody, o = _cut(ri, o, nc)
+    gi, o = _cut(ri, o, nc)
+    ident = ri[o]
+    jmu, o = _cut(rf, 0, nb)
+    joff, o = _cut(rf, o, nb)
+    frames, o = _cut(rf, o, 8 * nb)
+    screws, o = _cut(rf, o, 6 * nc)
+    gm, o = _cut(rf, o, nc)
+    mass, o = _cut(rf, o, nb)
+    com, o = _cut(rf, o, 3 * nb)
+    Ic, o = _cut(rf, o, 9 * nb)
+    Gr, o = _cut(rf, o, 6)
+    return Robot(parent, kind, jq, jmu, joff, frames.reshape((nb, 8)), motor, cstart, cbody,
+                 screws.reshape((nc, 6)), gi, gm, ident, mass, com.reshape((nb, 3)),
+                 Ic.reshape((nb, 3, 3)), Gr, rf[o:o + 3])
