@@ -57,8 +57,10 @@ def test_one_state_refuses_non_finite_and_names_the_argument(solo, bad):
 
 def test_one_state_fast_path_only_takes_plain_float_states(solo):
     q = solo.random_configuration(3)
-    assert solo._inputs._one_state({"q": q}) is not None
-    for other in (q.astype(np.float32), q.tolist(), q[None], np.r_[q, 0.0]):
+    assert solo._inputs._one_state({"q": q})[1] is None
+    assert solo._inputs._one_state({"q": q[None]})[1] == 1                    # a batch of one
+    for other in (q.astype(np.float32), q.tolist(), np.r_[q, 0.0], np.stack([q, q]),
+                  np.stack([q, q], axis=1).T[:1]):                           # (1, nq), not contiguous
         assert solo._inputs._one_state({"q": other}) is None
 
 
@@ -90,3 +92,53 @@ def test_blocks_equal_the_reference(monkeypatch, source, B, parallel):
               lambda d: d.coriolis_matrix(q, v), lambda d: d.gravity(q)):
         x, y = f(fast), f(ref)
         assert (np.abs(x - y) / np.maximum(1.0, np.abs(y).max())).max() <= 1e-12
+
+
+@pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
+@pytest.mark.parametrize("source", ["ur5", "panda", "solo12"])
+def test_one_state_drivers_give_the_batch_bits(source):
+    """The one-state drivers (scratch one state wide) and the block drivers (WIDTH wide, vectorized)
+    give every state the same bits: the state's result does not depend on the batch around it."""
+    dyn = motordyn.load(source)
+    rng = np.random.default_rng(11)
+    B = WIDTH + 3
+    q = dyn.random_configuration(rng, B)
+    v, a = rng.uniform(-2, 2, (2, B, dyn.nv))
+    terms = {"tau": lambda q, v, a: dyn.inverse_dynamics(q, v, a), "M": lambda q, v, a: dyn.mass_matrix(q),
+             "C": lambda q, v, a: dyn.coriolis_matrix(q, v), "qdd": lambda q, v, a: dyn.forward_dynamics(q, v, a),
+             "qd": lambda q, v, a: dyn.velocities(q, v)}
+    for name, f in terms.items():
+        batch = f(q, v, a)
+        for b in (0, 5, B - 1):
+            assert np.array_equal(f(q[b], v[b], a[b]), batch[b]), (name, b)
+            assert np.array_equal(f(q[b:b + 1], v[b:b + 1], a[b:b + 1]), batch[b:b + 1]), (name, b)
+
+
+@pytest.fixture(scope="module")
+def long_chain(tmp_path_factory):
+    from motordyn.model.random_urdf import write_random_urdf
+    path = write_random_urdf(tmp_path_factory.mktemp("chain") / "chain30.urdf", np.random.default_rng(30), 30,
+                             joint_types=("revolute",), name="chain30")
+    return motordyn.load(path)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_long_state_fast_path_refuses_non_finite(long_chain, bad):
+    """A long state's non-finite entry is named, one state or a batch of one."""
+    q, v = np.zeros(long_chain.nv), np.zeros(long_chain.nv)
+    a = v.copy()
+    a[27] = bad
+    for args in ((q, v, a), (q[None], v[None], a[None])):
+        with pytest.raises(ValueError, match=r"^a: contains NaN or inf \(at index \((0, )?27,?\)\)"):
+            long_chain.inverse_dynamics(*args)
+
+
+def test_long_state_fast_path_takes_large_finite_entries(long_chain):
+    """Finite entries whose fast-path sum overflows: the general path then accepts them."""
+    q, v = np.zeros(long_chain.nv), np.zeros(long_chain.nv)
+    q[:2] = 1e308                                          # angles: cos and sin are finite
+    assert not np.isfinite(sum(q.tolist()))
+    tau = long_chain.inverse_dynamics(q, v, v)
+    assert np.isfinite(tau).all()
+    np.testing.assert_array_equal(tau, long_chain.inverse_dynamics(np.stack([q, q]), np.stack([v, v]),
+                                                                    np.stack([v, v]))[0])

@@ -76,8 +76,10 @@ def _canonical(x):
 
 
 _F64 = np.dtype(np.float64)
-#: driver name → its (serial, parallel) compilations
-_DRIVERS = {name: (m.SERIAL[name], m.PARALLEL[name]) for m in (K, KA, KD) for name in m.SERIAL}
+#: driver name → its (one-state, serial, parallel) compilations (the serial one where a driver
+#: has no ``*_one`` variant)
+_DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL[name]), m.SERIAL[name], m.PARALLEL[name])
+            for m in (K, KA, KD) for name in m.SERIAL if not name.endswith("_one")}
 
 
 def _robot(model, col, Gc, Gr):
@@ -153,7 +155,8 @@ class FastGADynamics(GADynamics):
         """
         if name in _FAILED:
             return False
-        kernel = _DRIVERS[name][len(q) >= PARALLEL_BATCH]
+        B = len(q)
+        kernel = _DRIVERS[name][0 if B == 1 else 1 if B < PARALLEL_BATCH else 2]
         q = _canonical(q)
         args = (q, self._motors(q), *map(_canonical, inputs), self._pk, *outputs)
         entry = _READY.get(kernel)

@@ -105,7 +105,7 @@ class Validator:
         """
         one = self._one_state(arrays)
         if one is not None:
-            return one, None
+            return one
         out, lead, small = [], None, True
         for name, x in arrays.items():
             k = self.nq if name[0] == "q" else self.nv
@@ -134,23 +134,31 @@ class Validator:
         return out, lead
 
     def _one_state(self, arrays):
-        """The fast path of one state: every argument a finite float64 ndarray of shape (k,).
+        """The fast path of one state: every argument a finite float64 ndarray of shape (k,) or (1, k).
 
-        Returns the (1, k) views, or ``None`` where any argument is something else (then the
-        general path converts it, or names what is wrong).
+        Returns the (1, k) arrays and the batch size (``None`` where every argument was (k,),
+        else 1), or ``None`` where any argument is something else (then the general path
+        converts it, or names what is wrong).
         """
-        total = 0.0
+        total, lead, out = 0.0, None, []
         for name, x in arrays.items():
-            if (type(x) is not np.ndarray or x.ndim != 1 or x.dtype.char != "d"
-                    or x.shape[0] != (self.nq if name[0] == "q" else self.nv)):
+            if type(x) is not np.ndarray or x.dtype.char != "d":
                 return None
-            total += sum(x.tolist())
-        if not math.isfinite(total):                  # a NaN or inf, or an overflowing sum
+            k = self.nq if name[0] == "q" else self.nv
+            if x.shape == (k,):
+                out.append(x[None])
+                row = x
+            elif x.shape == (1, k) and x.flags.c_contiguous:
+                out.append(x)
+                row, lead = x[0], 1
+            else:
+                return None
+            total += sum(row.tolist())
+        if not math.isfinite(total):                  # a NaN or inf, or an overflow: the general path
             return None
-        out = [x[None] for x in arrays.values()]
         if self.quat.size:
             out = [self._unit(nm, x) if nm[0] == "q" else x for nm, x in zip(arrays, out)]
-        return out
+        return out, lead
 
     def _unit(self, name, q):
         """Normalize the quaternion blocks of ``q``, refusing ones that are not unit."""

@@ -191,14 +191,14 @@ def rnea_from(L, h, Io, vc, ac, rb, tau):
 def rnea1(q, Em, v, a, rb, tau):
     """``τ`` of one state: the block kernel on one lane, so bit for bit the batch drivers' result."""
     rnea_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), v.reshape((1, v.shape[0])),
-               a.reshape((1, a.shape[0])), rb, 0, 1, tau.reshape((1, tau.shape[0])))
+               a.reshape((1, a.shape[0])), rb, 0, 1, tau.reshape((1, tau.shape[0])), 1)
 
 
 @njit(**BLOCK_JIT)
 def coriolis1(q, Em, v, rb, C):
     """``C`` of one state: the block kernel on one lane (bit for bit the batch drivers' result)."""
     coriolis_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), v.reshape((1, v.shape[0])),
-                   rb, subtree_masses(rb), 0, 1, C.reshape((1,) + C.shape))
+                   rb, subtree_masses(rb), 0, 1, C.reshape((1,) + C.shape), 1)
 
 
 @njit(inline="always", **JIT)

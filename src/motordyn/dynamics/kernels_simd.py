@@ -26,10 +26,13 @@ from motordyn.dynamics.kernels_robot import robot
 #: (chunked and whole batches agree to the bit)
 JIT = BLOCK_JIT = dict(JIT, fastmath=False)
 
-#: states per block (a multiple of the 8 doubles of an AVX-512 register); the scratch of a
-#: block is sized by this constant even for a shorter last block: with compile-time strides
-#: the compiler vectorizes about four times as many loops (sized by the block's own count
-#: of states, τ and C ran 1.6x slower; ``bench_batch_api.py --asm`` counts them)
+#: states per block (a multiple of the 8 doubles of an AVX-512 register).  The scratch of a
+#: block is ``W`` states wide, a compile-time constant of each driver: ``WIDTH`` in the batch
+#: drivers even for a shorter last block (with compile-time strides the compiler vectorizes
+#: about four times as many loops; sized by the block's own count of states, τ and C ran 1.6x
+#: slower; ``bench_batch_api.py --asm`` counts them), 1 in the one-state drivers (``*_one``:
+#: one state's scratch is then contiguous, not one cache line per entry; the same arithmetic,
+#: so the same bits)
 WIDTH = 16
 
 
@@ -143,11 +146,11 @@ def dot6_at(a, b, w):
 
 # ------------------------------------------------------------------ one block
 @njit(inline="always", **JIT)
-def kinematics_block(Q, Em, rb, b0, nw, L, h, Io):
+def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W):
     """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``."""
     nb = rb.parent.shape[0]
-    D, E = np.empty((nb, 8, WIDTH)), np.empty((8, WIDTH))
-    R, t = np.empty((3, 3, WIDTH)), np.empty((3, WIDTH))
+    D, E = np.empty((nb, 8, W)), np.empty((8, W))
+    R, t = np.empty((3, 3, W)), np.empty((3, W))
     e8, T, Qs = np.empty(8), np.empty(8), np.empty(8)
     for i in range(nb):
         c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
@@ -197,27 +200,27 @@ def columns_block(V, rb, b0, nw, out):
 
 
 @njit(inline="always", **JIT)
-def rnea_block(Q, Em, V, A, rb, b0, nw, out):
+def rnea_block(Q, Em, V, A, rb, b0, nw, out, W):
     """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    vc, ac = np.empty((nc, WIDTH)), np.empty((nc, WIDTH))
+    L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    vc, ac = np.empty((nc, W)), np.empty((nc, W))
     columns_block(V, rb, b0, nw, vc)
     columns_block(A, rb, b0, nw, ac)
-    t = np.empty((out.shape[1], WIDTH))
-    rnea_lanes(L, h, Io, vc, ac, rb, nw, t)
+    t = np.empty((out.shape[1], W))
+    rnea_lanes(L, h, Io, vc, ac, rb, nw, t, W)
     for w in range(nw):
         for k in range(t.shape[0]):
             out[b0 + w, k] = t[k, w]
 
 
 @njit(inline="always", **JIT)
-def rnea_lanes(L, h, Io, vc, ac, rb, nw, t):
+def rnea_lanes(L, h, Io, vc, ac, rb, nw, t, W):
     """``τ`` of a block's lanes into ``t`` (nv, W), from its kinematics and column rates ``vc``, ``ac``."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    s, sd, f = np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH)), np.empty((nb, 6, WIDTH))
-    P, br = np.empty((6, WIDTH)), np.empty((6, WIDTH))
+    s, sd, f = np.empty((nb, 6, W)), np.empty((nb, 6, W)), np.empty((nb, 6, W))
+    P, br = np.empty((6, W)), np.empty((6, W))
     for i in range(nb):
         p = rb.parent[i]
         si, sdi, fi, hi, Ioi, m = s[i], sd[i], f[i], h[i], Io[i], rb.mass[i]
@@ -256,7 +259,7 @@ def rnea_lanes(L, h, Io, vc, ac, rb, nw, t):
 
 
 @njit(inline="always", **JIT)
-def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed):
+def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed, W):
     """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.kernels.mass_from`).
 
     ``mc`` are the subtree masses (constant); the composite first moments and inertias
@@ -264,10 +267,10 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed):
     the kernel maps zeroed), so the entries of no pair are not written again.
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
+    L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
     composite_block(rb, nw, h, Io)                    # composite inertias N^c, in place
-    F, x = np.empty((6, WIDTH)), np.empty(WIDTH)
+    F, x = np.empty((6, W)), np.empty(W)
     if not zeroed:
         for w in range(nw):
             out[b0 + w] = 0.0
@@ -310,7 +313,7 @@ def composite_block(rb, nw, h, Io):
 
 
 @njit(inline="always", **JIT)
-def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
+def coriolis_block(Q, Em, V, rb, mc, b0, nw, out, W):
     """Christoffel ``C`` of states ``b0 …`` into ``out`` (the Christoffel-consistent form of ``docs/dynamics.md``).
 
     ``C_ab = L_a · (N^c_k L̇_b + B^c_k L_b)``, ``k`` the outer body, ``L̇_b = [s_j, L_b]``,
@@ -318,9 +321,9 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
     ``N^c`` acts by its composite ``(m^c, h^c, I_o^c)`` (``mc`` constant).
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
-    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    vc, s = np.empty((nc, WIDTH)), np.empty((nb, 6, WIDTH))
+    L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    vc, s = np.empty((nc, W)), np.empty((nb, 6, W))
     columns_block(V, rb, b0, nw, vc)
     for i in range(nb):                                               # Eq. 47
         p, si = rb.parent[i], s[i]
@@ -331,9 +334,9 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
             for k in range(6):
                 for w in range(nw):
                     si[k, w] += vc[c, w] * L[c, k, w]
-    Bc = np.empty((nb, 6, 6, WIDTH))
-    e, x, y, u, P, Ne = (np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)),
-                         np.empty((6, WIDTH)), np.empty((6, WIDTH)), np.empty((6, WIDTH)))
+    Bc = np.empty((nb, 6, 6, W))
+    e, x, y, u, P, Ne = (np.empty((6, W)), np.empty((6, W)), np.empty((6, W)),
+                         np.empty((6, W)), np.empty((6, W)), np.empty((6, W)))
     for k in range(nb):
         sk, hk, Iok, m, Bk = s[k], h[k], Io[k], rb.mass[k], Bc[k]
         for w in range(nw):
@@ -358,14 +361,14 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out):
                 for c in range(6):
                     for w in range(nw):
                         Bc[p, r, c, w] += Bc[i, r, c, w]
-    Ld = np.empty((nc, 6, WIDTH))
+    Ld = np.empty((nc, 6, W))
     for c in range(nc):
         sj, Lc, Ldc = s[rb.cbody[c]], L[c], Ld[c]
         for w in range(nw):
             bracket_at(sj, Lc, Ldc, w)                                  # L̇_c = [s_j, L_c]
     for w in range(nw):
         out[b0 + w] = 0.0
-    z = np.empty(WIDTH)
+    z = np.empty(W)
     for b in range(nc):                                        # body(a) ⪯ body(b) = j
         j, Lb = rb.cbody[b], L[b]
         Bj, gb, kb = Bc[j], rb.gm[b], rb.gi[b]
@@ -413,29 +416,41 @@ def subtree_masses(rb):
 
 
 def _drivers():
-    """``rnea``, ``mass_matrix`` and ``coriolis`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
+    """``rnea``, ``mass_matrix`` and ``coriolis`` over blocks of :data:`WIDTH` states (``prange`` over blocks), and on one state."""
     def rnea(Q, Em, V, A, pk, out):
         rb = robot(pk)
         B = Q.shape[0]
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out)
+            rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out, WIDTH)
 
     def mass_matrix(Q, Em, pk, out, zeroed):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, zeroed)
+            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, zeroed, WIDTH)
 
     def coriolis(Q, Em, V, pk, out):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            coriolis_block(Q, Em, V, rb, mc, b0, min(WIDTH, B - b0), out)
+            coriolis_block(Q, Em, V, rb, mc, b0, min(WIDTH, B - b0), out, WIDTH)
 
-    return dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis)
+    def rnea_one(Q, Em, V, A, pk, out):
+        rnea_block(Q, Em, V, A, robot(pk), 0, 1, out, 1)
+
+    def mass_matrix_one(Q, Em, pk, out, zeroed):
+        rb = robot(pk)
+        mass_block(Q, Em, rb, subtree_masses(rb), 0, 1, out, zeroed, 1)
+
+    def coriolis_one(Q, Em, V, pk, out):
+        rb = robot(pk)
+        coriolis_block(Q, Em, V, rb, subtree_masses(rb), 0, 1, out, 1)
+
+    return dict(rnea=rnea, mass_matrix=mass_matrix, coriolis=coriolis, rnea_one=rnea_one,
+                mass_matrix_one=mass_matrix_one, coriolis_one=coriolis_one)
 
 
 #: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)

@@ -23,7 +23,7 @@ JIT = BLOCK_JIT
 
 
 @njit(inline="always", **JIT)
-def mass_lanes(L, h, Io, rb, mc, nw, Mb):
+def mass_lanes(L, h, Io, rb, mc, nw, Mb, W):
     """``M`` of a block's lanes into ``Mb`` (nv, nv, W), from composite ``(mc, h, Io)``.
 
     ``M_ab = G_a G_b L_a · N^c_j L_b`` for ``body(a) ⪯ body(b) = j`` (Eqs. 96-97), mirrored.
@@ -33,7 +33,7 @@ def mass_lanes(L, h, Io, rb, mc, nw, Mb):
         for c in range(n):
             for w in range(nw):
                 Mb[r, c, w] = 0.0
-    F = np.empty((6, WIDTH))
+    F = np.empty((6, W))
     for b in range(rb.cbody.shape[0]):
         j, Lb = rb.cbody[b], L[b]
         for w in range(nw):
@@ -61,7 +61,7 @@ def schur_lanes(Mb, U, i, j, nw, out):
 
 
 @njit(inline="always", **JIT)
-def cholesky_lanes(Mb, nw, U, lo, hi):
+def cholesky_lanes(Mb, nw, U, lo, hi, W):
     """Leaves-first ``M = U Uᵀ`` of every lane into ``U`` (nv, nv, W); ``lo``, ``hi`` its diagonal range.
 
     ``U_jj = √(M_jj - Σ_{k>j} U_jk²)``, ``U_ij = (M_ij - Σ_{k>j} U_ik U_jk) / U_jj`` for
@@ -69,8 +69,8 @@ def cholesky_lanes(Mb, nw, U, lo, hi):
     lane goes on, finite) and the lane's range set to ``(0, 1)``.
     """
     n = Mb.shape[0]
-    d, acc = np.empty(WIDTH), np.empty(WIDTH)
-    bad = np.zeros(WIDTH, dtype=np.bool_)
+    d, acc = np.empty(W), np.empty(W)
+    bad = np.zeros(W, dtype=np.bool_)
     for w in range(nw):
         lo[w], hi[w] = np.inf, 0.0
     for j in range(n - 1, -1, -1):
@@ -111,20 +111,20 @@ def subst_lanes(U, b, nw, x):
 
 
 @njit(inline="always", **JIT)
-def mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi):
+def mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi, W):
     """``M = U Uᵀ`` of a block's lanes from their kinematics (``h``, ``Io`` are left composite)."""
     n = U.shape[0]
     composite_block(rb, nw, h, Io)
-    Mb = np.empty((n, n, WIDTH))
-    mass_lanes(L, h, Io, rb, mc, nw, Mb)
-    cholesky_lanes(Mb, nw, U, lo, hi)
+    Mb = np.empty((n, n, W))
+    mass_lanes(L, h, Io, rb, mc, nw, Mb, W)
+    cholesky_lanes(Mb, nw, U, lo, hi, W)
 
 
 @njit(inline="always", **JIT)
-def solve_out(U, b, nw, b0, lo, hi, out, diag):
+def solve_out(U, b, nw, b0, lo, hi, out, diag, W):
     """``x = M⁻¹ b`` of a block's lanes into ``out`` (B, nv), the diagonal range into ``diag`` (B, 2)."""
     n = U.shape[0]
-    x = np.empty((n, WIDTH))
+    x = np.empty((n, W))
     subst_lanes(U, b, nw, x)
     for w in range(nw):
         for k in range(n):
@@ -133,55 +133,63 @@ def solve_out(U, b, nw, b0, lo, hi, out, diag):
 
 
 @njit(inline="always", **JIT)
-def forward_block(Q, Em, V, Tau, rb, mc, b0, nw, out, diag):
+def forward_block(Q, Em, V, Tau, rb, mc, b0, nw, out, diag, W):
     """``q̈ = M⁻¹ (τ - τ(q, v, 0))`` of states ``b0 …`` (Eq. 120), one kinematics pass."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]
-    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    vc, ac = np.empty((nc, WIDTH)), np.zeros((nc, WIDTH))
+    L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    vc, ac = np.empty((nc, W)), np.zeros((nc, W))
     columns_block(V, rb, b0, nw, vc)
-    t = np.empty((n, WIDTH))
-    rnea_lanes(L, h, Io, vc, ac, rb, nw, t)                      # the bias C v + g
+    t = np.empty((n, W))
+    rnea_lanes(L, h, Io, vc, ac, rb, nw, t, W)                      # the bias C v + g
     for k in range(n):
         for w in range(nw):
             t[k, w] = Tau[b0 + w, k] - t[k, w]
-    U, lo, hi = np.empty((n, n, WIDTH)), np.empty(WIDTH), np.empty(WIDTH)
-    mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi)
-    solve_out(U, t, nw, b0, lo, hi, out, diag)
+    U, lo, hi = np.empty((n, n, W)), np.empty(W), np.empty(W)
+    mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi, W)
+    solve_out(U, t, nw, b0, lo, hi, out, diag, W)
 
 
 @njit(inline="always", **JIT)
-def mass_solve_block(Q, Em, Bv, rb, mc, b0, nw, out, diag):
+def mass_solve_block(Q, Em, Bv, rb, mc, b0, nw, out, diag, W):
     """``x = M⁻¹ b`` of states ``b0 …`` (Eq. 41 with ``b = p``)."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]
-    L, h, Io = np.empty((nc, 6, WIDTH)), np.empty((nb, 3, WIDTH)), np.empty((nb, 3, 3, WIDTH))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io)
-    t = np.empty((n, WIDTH))
+    L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    t = np.empty((n, W))
     for k in range(n):
         for w in range(nw):
             t[k, w] = Bv[b0 + w, k]
-    U, lo, hi = np.empty((n, n, WIDTH)), np.empty(WIDTH), np.empty(WIDTH)
-    mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi)
-    solve_out(U, t, nw, b0, lo, hi, out, diag)
+    U, lo, hi = np.empty((n, n, W)), np.empty(W), np.empty(W)
+    mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi, W)
+    solve_out(U, t, nw, b0, lo, hi, out, diag, W)
 
 
 def _drivers():
-    """``forward`` and ``mass_solve`` over blocks of :data:`WIDTH` states (``prange`` over blocks)."""
+    """``forward`` and ``mass_solve`` over blocks of :data:`WIDTH` states (``prange`` over blocks), and on one state."""
     def forward(Q, Em, V, Tau, pk, out, diag):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            forward_block(Q, Em, V, Tau, rb, mc, b0, min(WIDTH, B - b0), out, diag)
+            forward_block(Q, Em, V, Tau, rb, mc, b0, min(WIDTH, B - b0), out, diag, WIDTH)
 
     def mass_solve(Q, Em, Bv, pk, out, diag):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            mass_solve_block(Q, Em, Bv, rb, mc, b0, min(WIDTH, B - b0), out, diag)
+            mass_solve_block(Q, Em, Bv, rb, mc, b0, min(WIDTH, B - b0), out, diag, WIDTH)
 
-    return dict(forward=forward, mass_solve=mass_solve)
+    def forward_one(Q, Em, V, Tau, pk, out, diag):
+        rb = robot(pk)
+        forward_block(Q, Em, V, Tau, rb, subtree_masses(rb), 0, 1, out, diag, 1)
+
+    def mass_solve_one(Q, Em, Bv, pk, out, diag):
+        rb = robot(pk)
+        mass_solve_block(Q, Em, Bv, rb, subtree_masses(rb), 0, 1, out, diag, 1)
+
+    return dict(forward=forward, mass_solve=mass_solve, forward_one=forward_one, mass_solve_one=mass_solve_one)
 
 
 #: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)

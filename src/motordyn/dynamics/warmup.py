@@ -80,7 +80,7 @@ def warm_task(task):
     dyn = motordyn.load(ROBOT)
     if not isinstance(dyn, FastGADynamics):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")
-    for B in (1, PARALLEL_BATCH):                      # the serial and the parallel drivers
+    for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers
         _calls(dyn, task, B)()
     return time.perf_counter() - t0
 
