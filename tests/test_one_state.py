@@ -106,12 +106,15 @@ def test_one_state_drivers_give_the_batch_bits(source):
     v, a = rng.uniform(-2, 2, (2, B, dyn.nv))
     terms = {"tau": lambda q, v, a: dyn.inverse_dynamics(q, v, a), "M": lambda q, v, a: dyn.mass_matrix(q),
              "C": lambda q, v, a: dyn.coriolis_matrix(q, v), "qdd": lambda q, v, a: dyn.forward_dynamics(q, v, a),
-             "qd": lambda q, v, a: dyn.velocities(q, v)}
+             "qd": lambda q, v, a: dyn.velocities(q, v),
+             "dH": lambda q, v, a: np.stack(dyn.hamiltonian_gradient(q, v)),
+             "pdot": lambda q, v, a: dyn.momentum_rate(q, v, a)}
     for name, f in terms.items():
         batch = f(q, v, a)
+        at = (lambda x, b: x[:, b]) if name == "dH" else (lambda x, b: x[b])     # (∂H/∂q, ∂H/∂p) stacked
         for b in (0, 5, B - 1):
-            assert np.array_equal(f(q[b], v[b], a[b]), batch[b]), (name, b)
-            assert np.array_equal(f(q[b:b + 1], v[b:b + 1], a[b:b + 1]), batch[b:b + 1]), (name, b)
+            assert np.array_equal(f(q[b], v[b], a[b]), at(batch, b)), (name, b)
+            assert np.array_equal(f(q[b:b + 1], v[b:b + 1], a[b:b + 1]), at(batch, slice(b, b + 1))), (name, b)
 
 
 @pytest.fixture(scope="module")

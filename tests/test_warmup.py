@@ -10,14 +10,18 @@ from motordyn.dynamics import warmup  # noqa: E402
 
 def test_every_driver_has_a_task():
     drivers = set(K.SERIAL) | set(KA.SERIAL) | set(KD.SERIAL)
-    assert drivers | {"rollout"} == set(warmup.TASKS)
+    one = {d for d in drivers if d.endswith("_one")}                 # the one-state variants
+    assert {d[:-4] for d in one} <= drivers and one.isdisjoint(K.PARALLEL)
+    assert (drivers - one) | {"rollout"} == set(warmup.TASKS)
     assert len(warmup.TASKS) == len(set(warmup.TASKS))
 
 
-@pytest.mark.parametrize("task", ["momenta", "energies"])
+@pytest.mark.parametrize("task", ["momenta", "energies", "mass_matrix"])
 def test_a_task_compiles_its_serial_and_parallel_drivers(task):
     warmup.warm_task(task)
     assert K.SERIAL[task].signatures and K.PARALLEL[task].signatures
+    if task + "_one" in K.SERIAL:
+        assert K.SERIAL[task + "_one"].signatures
 
 
 def test_warm_in_a_worker_process():

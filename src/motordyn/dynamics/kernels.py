@@ -9,10 +9,13 @@ frame at home), computed here for ball, floating and planar joints and given pre
 (``Em``, from :meth:`motordyn.model.joints.Joint.motor`) for any other joint type.  Column
 velocities are ``v_c = G v`` with ``G`` one nonzero per row (``v_c = g_c v_{k_c}``, mimic
 joints) and joint-space terms are reduced by it (``τ = Gᵀ τ_col``, ``M = Gᵀ M_col G``).
-The robot's constant arrays travel as one :class:`Robot` tuple.  Every kernel is tested
-equal to the reference to 1e-12 relative.  Batch drivers come twice: serial (small
-batches, low latency) and ``prange``-parallel; those of ``τ``, ``M`` and ``C`` run the recursion on
-blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.kernels_simd`).
+The robot's constant arrays travel as one :class:`Robot` tuple (packed in two arrays for
+the drivers, :mod:`motordyn.dynamics.kernels_robot`).  Every kernel is tested equal to the
+reference to 1e-12 relative.  Batch drivers come twice: serial (small batches, low latency)
+and ``prange``-parallel; those of ``τ``, ``M``, ``C``, ``q̈``, ``M⁻¹ b`` and Hamilton's equations run
+the recursion on blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.kernels_simd`,
+:mod:`~motordyn.dynamics.kernels_simd_solve`, :mod:`~motordyn.dynamics.kernels_simd_hamilton`),
+and have a one-state variant (``*_one``) whose scratch is one state wide.
 """
 
 from __future__ import annotations
@@ -25,12 +28,13 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, add_into, add_into2,
-                                               apply_N, bracket, cholesky_solve, cobracket_add,
+                                               apply_N, bracket, cobracket_add,
                                                copy_into, dot6, gp, group_motor,
                                                line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
 from motordyn.dynamics.kernels_simd import (BLOCK_JIT, DRIVERS as SIMD_DRIVERS, coriolis_block, rnea_block,
                                             subtree_masses)
+from motordyn.dynamics.kernels_simd_hamilton import DRIVERS as HAMILTON_DRIVERS, hamilton_block
 from motordyn.dynamics.kernels_simd_solve import DRIVERS as SOLVE_DRIVERS
 from motordyn.dynamics.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported
 
@@ -219,35 +223,14 @@ def mass_from(L, h, Io, rb, M):
     return mc, hc, Ioc
 
 
-@njit(**JIT)
+@njit(**BLOCK_JIT)
 def hamilton1(q, Em, p, rb, dq, pd, qd):
-    """``q̇ = M⁻¹ p`` (Eq. 41), ``∂H/∂q`` and ``ṗ - τ`` on the group, reduced by G.
-
-    ``∂H/∂q_c = P^c_j · [L_c, s_λ(j)] - N^c_j(Gr) · L_c`` (Eq. 88) and
-    ``ṗ_c - τ_c = P^c_j · [s_j, L_c] + N^c_j(Gr) · L_c``.
-    """
-    n, nc = p.shape[0], rb.cbody.shape[0]
-    L, h, Io = kinematics(q, Em, rb)
-    M = np.empty((n, n))
-    mc, hc, Ioc = mass_from(L, h, Io, rb, M)
-    rng = cholesky_solve(M, p, qd)
-    s = twists(columns(qd, rb), rb, L)
-    _, Pc = momenta_sums(rb, h, Io, s)
-    br, NG = np.empty(6), np.empty(6)
-    zero(dq)
-    zero(pd)
-    for c in range(nc):
-        j = rb.cbody[c]
-        apply_N(mc[j], hc[j], Ioc[j], rb.Gr, NG)
-        gL = dot6(NG, L[c])
-        if rb.parent[j] >= 0:
-            bracket(L[c], s[rb.parent[j]], br)
-            add_col(dq, c, dot6(Pc[j], br) - gL, rb)
-        else:                                                  # s_λ = 0 at the root
-            add_col(dq, c, -gL, rb)
-        bracket(s[j], L[c], br)
-        add_col(pd, c, dot6(Pc[j], br) + gL, rb)
-    return rng
+    """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of one state (:mod:`~motordyn.dynamics.kernels_simd_hamilton`, one
+    lane: bit for bit the batch drivers' result); returns the Cholesky diagonal range ``(lo, hi)``."""
+    n, diag = p.shape[0], np.empty((1, 2))
+    hamilton_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), p.reshape((1, n)), rb,
+                   subtree_masses(rb), 0, 1, dq.reshape((1, n)), pd.reshape((1, n)), qd.reshape((1, n)), diag, 1)
+    return diag[0, 0], diag[0, 1]
 
 
 @njit(**JIT)
@@ -274,11 +257,6 @@ def energies1(q, Em, v, rb, T, V):
 # ------------------------------------------------------------------ batch drivers
 def _drivers():
     """Serial and parallel batch loops over the one-state kernels."""
-    def hamilton(Q, Em, P, pk, dq, pd, qd, diag):
-        rb = robot(pk)
-        for b in prange(Q.shape[0]):
-            diag[b, 0], diag[b, 1] = hamilton1(Q[b], Em[b], P[b], rb, dq[b], pd[b], qd[b])
-
     def momenta(Q, Em, V, pk, out):
         rb = robot(pk)
         for b in prange(Q.shape[0]):
@@ -289,18 +267,20 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
-    blocks = dict(SIMD_DRIVERS, **SOLVE_DRIVERS)             # τ, M, C, q̈, M⁻¹b: batch-SIMD blocks
-    fns = dict(blocks, hamilton=hamilton, momenta=momenta, energies=energies)
+    blocks = dict(SIMD_DRIVERS, **SOLVE_DRIVERS, **HAMILTON_DRIVERS)   # τ, M, C, q̈, M⁻¹b, H: SIMD blocks
+    fns = dict(blocks, momenta=momenta, energies=energies)
     return compiled(fns, flags={k: BLOCK_JIT for k in blocks})
 
 
 #: the files every compiled driver inlines from (their digest names the cached drivers)
-SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_robot.py", "kernels_simd.py", "kernels_simd_solve.py")
+SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_robot.py", "kernels_simd.py", "kernels_simd_hamilton.py",
+           "kernels_simd_solve.py")
 
 
 def compiled(fns, extra=(), flags=None):
     """Serial and ``prange``-parallel compilations of the batch loops ``fns``, cached under names
-    that carry a digest of :data:`SOURCES` and the ``extra`` files of this directory.
+    that carry a digest of :data:`SOURCES` and the ``extra`` files of this directory (the
+    one-state drivers, ``*_one``, serial only).
 
     ``flags``: numba options per driver name (default :data:`~motordyn.dynamics.kernels_algebra.JIT`).
     numba checks a cached function against its own file only; the digest makes an edit of
@@ -309,7 +289,7 @@ def compiled(fns, extra=(), flags=None):
     tag, flags = _source_tag(*extra), flags or {}
     return ({k: njit(cache=CACHE, **flags.get(k, JIT))(_renamed(f, "_" + tag)) for k, f in fns.items()},
             {k: njit(parallel=True, cache=CACHE, **flags.get(k, JIT))(_renamed(f, "_parallel_" + tag))
-             for k, f in fns.items()})
+             for k, f in fns.items() if not k.endswith("_one")})
 
 
 def _source_tag(*extra):

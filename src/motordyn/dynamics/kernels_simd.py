@@ -200,6 +200,20 @@ def columns_block(V, rb, b0, nw, out):
 
 
 @njit(inline="always", **JIT)
+def twists_block(L, vc, rb, nw, s):
+    """Body twists ``s_j = s_λ(j) + Σ_c v_c L_c`` (Eq. 47) of a block's lanes into ``s`` (nb, 6, W)."""
+    for i in range(rb.parent.shape[0]):
+        p, si = rb.parent[i], s[i]
+        for k in range(6):
+            for w in range(nw):
+                si[k, w] = s[p, k, w] if p >= 0 else 0.0
+        for c in range(rb.cstart[i], rb.cstart[i + 1]):
+            for k in range(6):
+                for w in range(nw):
+                    si[k, w] += vc[c, w] * L[c, k, w]
+
+
+@njit(inline="always", **JIT)
 def rnea_block(Q, Em, V, A, rb, b0, nw, out, W):
     """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
@@ -325,15 +339,7 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out, W):
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
     vc, s = np.empty((nc, W)), np.empty((nb, 6, W))
     columns_block(V, rb, b0, nw, vc)
-    for i in range(nb):                                               # Eq. 47
-        p, si = rb.parent[i], s[i]
-        for k in range(6):
-            for w in range(nw):
-                si[k, w] = s[p, k, w] if p >= 0 else 0.0
-        for c in range(rb.cstart[i], rb.cstart[i + 1]):
-            for k in range(6):
-                for w in range(nw):
-                    si[k, w] += vc[c, w] * L[c, k, w]
+    twists_block(L, vc, rb, nw, s)
     Bc = np.empty((nb, 6, 6, W))
     e, x, y, u, P, Ne = (np.empty((6, W)), np.empty((6, W)), np.empty((6, W)),
                          np.empty((6, W)), np.empty((6, W)), np.empty((6, W)))
