@@ -31,7 +31,7 @@ SRC = Path(fast_module.__file__).resolve().parents[2]
 
 
 def _signatures():
-    return {k: len(K.SERIAL[k].signatures) + len(K.PARALLEL[k].signatures) for k in K.SERIAL}
+    return {k: sum(len(d[k].signatures) for d in (K.SERIAL, K.PARALLEL) if k in d) for k in K.SERIAL}
 
 
 @pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
@@ -44,7 +44,7 @@ def test_read_only_and_strided_inputs_do_not_recompile():
              lambda q, v, a: dyn.forward_dynamics(q, v, a), lambda q, v, a: dyn.hamiltonian_gradient(q, v)]
     expected = [[f(q[:B], v[:B], a[:B]) for B in (1, 70)] for f in calls]   # serial and parallel drivers
     before = _signatures()
-    assert all(n >= 1 for k, n in before.items() if k in ("rnea", "mass_matrix", "forward", "hamilton"))
+    assert all(n >= 1 for k, n in before.items() if k.replace("_one", "") in ("rnea", "mass_matrix", "forward", "hamilton"))
     frozen = [x.copy() for x in (q, v, a)]
     for x in frozen:
         x.flags.writeable = False
@@ -113,7 +113,7 @@ class _Broken:
 
 def test_compile_failure_falls_back_to_reference_with_one_warning(monkeypatch):
     monkeypatch.setattr(fast_module, "_FAILED", {})
-    monkeypatch.setitem(K.SERIAL, "rnea", _Broken())
+    monkeypatch.setitem(fast_module._DRIVERS, "rnea", (_Broken(),) * 3)    # one-state, serial, parallel
     dyn = motordyn.load("ur5")
     q = np.linspace(-1, 1, 6)
     with pytest.warns(KernelFallbackWarning, match="'rnea' failed to compile") as rec:
