@@ -126,6 +126,45 @@ def test_forward_dynamics_routes_by_threshold(tmp_path, monkeypatch, fast):
     assert not np.array_equal(aba, chol)
 
 
+@pytest.mark.parametrize("source", ["chain", "solo12"])
+def test_hamilton_and_mass_solve_take_the_aba_by_threshold(tmp_path, monkeypatch, source):
+    """The compiled ``∂H/∂q``, ``q̇ = M⁻¹ p`` and ``M⁻¹ b`` take the ABA's ``M⁻¹ b`` (``v = 0``, no
+    gravity) at ``nv`` ≥ the threshold, the Cholesky factor below it: both equal the numpy
+    reference to 1e-12 × cond(M).  On the revolute chain, whose ``q`` the interface passes
+    unchanged, ``q̇`` is, bit for bit, the ABA kernel's ``q̈`` on the gravity-free robot above the
+    threshold and the Cholesky kernel's ``M⁻¹ p`` below it; on solo12 (its quaternions are
+    normalized on the way in) the two thresholds give different bits."""
+    if source == "chain":
+        source = str(write_random_urdf(tmp_path / "c.urdf", np.random.default_rng([0, 21]), 20,
+                                       joint_types=("revolute",)))
+    fd = motordyn.load(source)
+    ref = GADynamics(fd.model)
+    rng = np.random.default_rng(6)
+    for B in (1, 63, 64):
+        q = fd.cspace.random(rng, B)
+        p, b = rng.uniform(-1, 1, (2, B, fd.nv))
+        cond = np.linalg.cond(ref.mass_matrix(q))
+        want = ref.hamiltonian_gradient(q, p), ref.velocities(q, b)
+        aba, diag = np.empty((B, fd.nv)), np.empty((B, 2))
+        assert fd._run("aba", q, (np.zeros((B, fd.nv)), p), (aba, diag), fd._pk_free)
+        chol = np.empty((B, fd.nv))
+        assert fd._run("mass_solve", q, (p,), (chol, diag))
+        assert not np.array_equal(aba, chol)
+        got = []
+        for threshold, route in ((fd.nv, aba), (fd.nv + 1, chol)):
+            monkeypatch.setattr(fast_module, "ABA_MIN_DOF_COMPILED", threshold)
+            dHdq, qdot = fd.hamiltonian_gradient(q, p)
+            got.append(qdot)
+            if not fd.floating_base:
+                assert np.array_equal(qdot, route), (threshold, B)
+                assert np.array_equal(fd.velocities(q, p), route), (threshold, B)
+            assert np.array_equal(fd.velocities(q, p), qdot)
+            assert scaled_error(dHdq, want[0][0], cond) <= 1e-12
+            assert scaled_error(qdot, want[0][1], cond) <= 1e-12
+            assert scaled_error(fd.velocities(q, b), want[1], cond) <= 1e-12
+        assert not np.array_equal(*got)
+
+
 @pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
 def test_mimic_robots_keep_the_cholesky_route(monkeypatch):
     """panda's coupled fingers: the tree ABA does not apply (the coupling G), Cholesky decides."""
@@ -156,6 +195,9 @@ def test_singular_states_refused_through_the_aba(monkeypatch, fast):
                        match=r"mass matrix singular.*\(batch index 1; 1 of 3 states refused\)") as err:
         dyn.forward_dynamics(SINGULAR, np.ones((3, 4)), np.ones((3, 4)))
     assert err.value.bad.tolist() == [False, True, False]
+    for term in (dyn.hamiltonian_gradient, dyn.velocities):        # M⁻¹ p by the ABA where it applies
+        with pytest.raises(motordyn.SingularMassMatrixError, match=r"batch index 1; 1 of 3 states"):
+            term(SINGULAR, np.ones((3, 4)))
     ok = dyn.forward_dynamics(SINGULAR[[0, 2]], np.ones((2, 4)), np.ones((2, 4)))
     assert np.isfinite(ok).all()
 

@@ -134,6 +134,7 @@ class FastGADynamics(GADynamics):
         super().__init__(model)
         self._rb, self._numpy_motors = _robot(model, self.col, self.Gc, self.Gr)
         self._pk = K.pack(self._rb)                    # what the drivers take
+        self._pk_free = K.pack(self._rb._replace(Gr=np.zeros(6)))   # the same robot without gravity
         self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
 
     # ------------------------------------------------------------ calling the kernels
@@ -147,8 +148,9 @@ class FastGADynamics(GADynamics):
             Em[:, k] = ga.gp(ga.gp(F, j.motor(q[:, iq:iq + j.nq])), ga.reverse(F))
         return Em
 
-    def _run(self, name, q, inputs, outputs):
-        """Run driver ``name`` on ``q`` (its motors added), the other ``inputs`` and ``outputs``.
+    def _run(self, name, q, inputs, outputs, pk=None):
+        """Run driver ``name`` on ``q`` (its motors added), the other ``inputs`` and ``outputs``
+        (on the packed robot ``pk``, by default the model's own).
 
         Returns ``False`` where the driver cannot be compiled in this process (the caller
         then computes the term with the numpy reference).
@@ -158,7 +160,7 @@ class FastGADynamics(GADynamics):
         B = len(q)
         kernel = _DRIVERS[name][0 if B == 1 else 1 if B < PARALLEL_BATCH else 2]
         q = _canonical(q)
-        args = (q, self._motors(q), *map(_canonical, inputs), self._pk, *outputs)
+        args = (q, self._motors(q), *map(_canonical, inputs), self._pk if pk is None else pk, *outputs)
         entry = _READY.get(kernel)
         if entry is not None:
             entry(*args)
@@ -222,18 +224,32 @@ class FastGADynamics(GADynamics):
         self._check(q, diag)
         return out
 
+    def _free_aba(self, q, b, out, diag):
+        """Whether ``out = M⁻¹ b`` came from the ABA (``q̈`` at ``v = 0``, ``τ = b``, no gravity): only
+        where ``forward_dynamics`` takes it, and where no pivot was refused."""
+        return (aba_applies(self, ABA_MIN_DOF_COMPILED)
+                and self._run("aba", q, (np.zeros_like(out), b), (out, diag), self._pk_free)
+                and not refused_any(diag))
+
     def _mass_solve(self, q, b):
         out, diag = np.empty((len(q), self.nv)), np.empty((len(q), 2))
+        if self._free_aba(q, b, out, diag):
+            return out
         if not self._run("mass_solve", q, (b,), (out, diag)):
             return GADynamics._mass_solve(self, q, b)
         self._check(q, diag)
         return out
 
     def _hamilton(self, q, p):
-        """``(∂H/∂q, ṗ - τ, q̇)`` from one kernel call, or ``None`` (no compiled kernel)."""
+        """``(∂H/∂q, ṗ - τ, q̇)`` from the kernels, or ``None`` (no compiled kernel).
+
+        Where ``forward_dynamics`` takes the ABA, ``q̇ = M⁻¹ p`` is its ``q̈`` at ``v = 0``, ``τ = p``
+        and no gravity, and the Hamilton kernel takes it as given; a refused pivot leaves the
+        decision to the Cholesky route, as in :meth:`_forward`.
+        """
         dq, pd, qd = np.empty((3, len(q), self.nv))
         diag = np.empty((len(q), 2))
-        if not self._run("hamilton", q, (p,), (dq, pd, qd, diag)):
+        if not self._run("hamilton", q, (p,), (self._free_aba(q, p, qd, diag), dq, pd, qd, diag)):
             return None
         self._check(q, diag)
         return dq, pd, qd

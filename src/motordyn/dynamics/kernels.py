@@ -229,7 +229,8 @@ def hamilton1(q, Em, p, rb, dq, pd, qd):
     lane: bit for bit the batch drivers' result); returns the Cholesky diagonal range ``(lo, hi)``."""
     n, diag = p.shape[0], np.empty((1, 2))
     hamilton_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), p.reshape((1, n)), rb,
-                   subtree_masses(rb), 0, 1, dq.reshape((1, n)), pd.reshape((1, n)), qd.reshape((1, n)), diag, 1)
+                   subtree_masses(rb), 0, 1, False, dq.reshape((1, n)), pd.reshape((1, n)), qd.reshape((1, n)),
+                   diag, 1)
     return diag[0, 0], diag[0, 1]
 
 

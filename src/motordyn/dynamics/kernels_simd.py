@@ -301,8 +301,7 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed, W):
                     x[w] = g * dot6_at(La, F, w)
                 if rb.ident:                          # one pair per entry: a store, not a sum
                     for w in range(nw):
-                        out[b0 + w, ka, kb] = x[w]
-                        out[b0 + w, kb, ka] = x[w]
+                        out[b0 + w, ka, kb] = x[w]    # the upper triangle (ka ≤ kb), mirrored below
                     continue
                 for w in range(nw):
                     out[b0 + w, ka, kb] += x[w]
@@ -310,6 +309,13 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed, W):
                     for w in range(nw):
                         out[b0 + w, kb, ka] += x[w]
             i = rb.parent[i]
+    if rb.ident:
+        n = out.shape[1]
+        for w in range(nw):
+            Mw = out[b0 + w]
+            for r in range(1, n):
+                for c in range(r):
+                    Mw[r, c] = Mw[c, r]
 
 
 @njit(inline="always", **JIT)

@@ -8,7 +8,9 @@ kinematics pass, the leaves-first Cholesky factor of ``M`` (:mod:`motordyn.dynam
 ``∂H/∂q_c = P^c_j · [L_c, s_λ(j)] - N^c_j(Gr) · L_c`` (Eq. 88) and
 ``ṗ_c - τ_c = P^c_j · [s_j, L_c] + N^c_j(Gr) · L_c``,
 
-reduced by the coupling ``G``.  Tested equal to the numpy reference to 1e-12, and a state's
+reduced by the coupling ``G``.  Where ``forward_dynamics`` takes the ABA (no mimic coupling,
+``nv ≥`` :data:`~motordyn.dynamics.ga_aba.ABA_MIN_DOF_COMPILED`), ``q̇`` comes from it instead of the
+O(n³) factor (``given``: the ABA's ``M⁻¹ τ`` at ``v = 0``, no gravity, ``τ = p``).  Tested equal to the numpy reference to 1e-12, and a state's
 bits do not depend on the batch around it (``tests/test_one_state.py``).
 """
 
@@ -18,28 +20,33 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.kernels_robot import robot
-from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, bracket_at, columns_block, dot6_at,
-                                            kinematics_block, subtree_masses, twists_block)
+from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, bracket_at, columns_block,
+                                            composite_block, dot6_at, kinematics_block, subtree_masses,
+                                            twists_block)
 from motordyn.dynamics.kernels_simd_solve import mass_factor_block, solve_out
 
 JIT = BLOCK_JIT
 
 
 @njit(inline="always", **JIT)
-def hamilton_block(Q, Em, P, rb, mc, b0, nw, dq, pd, qd, diag, W):
+def hamilton_block(Q, Em, P, rb, mc, b0, nw, given, dq, pd, qd, diag, W):
     """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of states ``b0 …`` into ``dq``, ``pd``, ``qd`` (B, nv); the
-    Cholesky diagonal range into ``diag`` (B, 2)."""
+    Cholesky diagonal range into ``diag`` (B, 2).  ``given``: ``qd`` holds ``q̇ = M⁻¹ p`` already
+    (from the ABA, :mod:`motordyn.dynamics.kernels_aba`), and neither ``qd`` nor ``diag`` is written."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], qd.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
     hb, Iob = h.copy(), Io.copy()                     # the bodies' own; h, Io become composite
-    U, lo, hi = np.empty((n, n, W)), np.empty(W), np.empty(W)
-    mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi, W)
-    t = np.empty((n, W))
-    for k in range(n):
-        for w in range(nw):
-            t[k, w] = P[b0 + w, k]
-    solve_out(U, t, nw, b0, lo, hi, qd, diag, W)                      # q̇ = M⁻¹ p (Eq. 41)
+    if given:
+        composite_block(rb, nw, h, Io)
+    else:
+        U, lo, hi = np.empty((n, n, W)), np.empty(W), np.empty(W)
+        mass_factor_block(rb, mc, nw, L, h, Io, U, lo, hi, W)
+        t = np.empty((n, W))
+        for k in range(n):
+            for w in range(nw):
+                t[k, w] = P[b0 + w, k]
+        solve_out(U, t, nw, b0, lo, hi, qd, diag, W)                  # q̇ = M⁻¹ p (Eq. 41)
     vc, s, Pc = np.empty((nc, W)), np.empty((nb, 6, W)), np.empty((nb, 6, W))
     columns_block(qd, rb, b0, nw, vc)
     twists_block(L, vc, rb, nw, s)                                    # Eq. 47
@@ -76,16 +83,16 @@ def hamilton_block(Q, Em, P, rb, mc, b0, nw, dq, pd, qd, diag, W):
 
 def _drivers():
     """``hamilton`` over blocks of :data:`WIDTH` states (``prange`` over blocks), and on one state."""
-    def hamilton(Q, Em, P, pk, dq, pd, qd, diag):
+    def hamilton(Q, Em, P, pk, given, dq, pd, qd, diag):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            hamilton_block(Q, Em, P, rb, mc, b0, min(WIDTH, B - b0), dq, pd, qd, diag, WIDTH)
+            hamilton_block(Q, Em, P, rb, mc, b0, min(WIDTH, B - b0), given, dq, pd, qd, diag, WIDTH)
 
-    def hamilton_one(Q, Em, P, pk, dq, pd, qd, diag):
+    def hamilton_one(Q, Em, P, pk, given, dq, pd, qd, diag):
         rb = robot(pk)
-        hamilton_block(Q, Em, P, rb, subtree_masses(rb), 0, 1, dq, pd, qd, diag, 1)
+        hamilton_block(Q, Em, P, rb, subtree_masses(rb), 0, 1, given, dq, pd, qd, diag, 1)
 
     return dict(hamilton=hamilton, hamilton_one=hamilton_one)
 
