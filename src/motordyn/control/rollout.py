@@ -135,7 +135,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
         lo, hi = hamilton1(q, Em, p, rbp, dHdq, rate, qdot)
         if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
             return b
-        z, w, u = np.zeros(n), np.zeros(n), np.empty(n)
+        z, w, u, qn, pn = np.zeros(n), np.zeros(n), np.empty(n), np.empty(n), np.empty(n)
         E0 = frozen_energy(n, Em, rbm) if code == BANGBANG else 0.0
         qm, vm = q, v
         if noise.shape[0]:
@@ -154,19 +154,29 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
                         u[j] = -sat[j]
                     elif u[j] > sat[j]:
                         u[j] = sat[j]
-            Q[i, b], V[i, b], X[i, b], U[i, b] = q, v, p, u
+            for j in range(n):
+                Q[i, b, j], V[i, b, j], X[i, b, j], U[i, b, j] = q[j], v[j], p[j], u[j]
             if i == steps:
                 break
-            qn, pn = q + dt * qdot, p + dt * ((u + dist_t[i]) - dHdq)      # explicit Euler on (q, p)
-            dHdq, qdot = np.empty(n), np.full(n, np.nan)
-            if np.all(np.isfinite(qn)) and np.all(np.isfinite(pn)):
+            finite = True                                  # explicit Euler on (q, p), into fresh buffers
+            for j in range(n):
+                qn[j] = q[j] + dt * qdot[j]
+                pn[j] = p[j] + dt * ((u[j] + dist_t[i, j]) - dHdq[j])
+                finite &= np.isfinite(qn[j]) and np.isfinite(pn[j])
+            v = qdot                                       # the new q̇ overwrites it (v is recorded already)
+            if finite:
                 lo, hi = hamilton1(qn, Em, pn, rbp, dHdq, rate, qdot)
                 if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
                     return b
-            if not np.all(np.abs(qdot) <= max_velocity):                  # NaN compares False
+            else:
+                qdot[:] = np.nan
+            slow = True
+            for j in range(n):
+                slow &= np.abs(qdot[j]) <= max_velocity                  # NaN compares False
+            if not slow:
                 stop[b] = i
                 break
-            q, p, v = qn, pn, qdot
+            q, qn, p, pn = qn, q, pn, p
     return -1
 
 
