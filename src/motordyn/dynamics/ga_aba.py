@@ -25,7 +25,9 @@ The derivation is in ``docs/theory.md`` (§7b).  The cost per state is O(n); the
 route (``M`` by composite inertias, then a Cholesky solve) is O(n²) to build ``M`` and O(n³)
 to factor it, and wins on small robots: :data:`ABA_MIN_DOF_NUMPY` (this reference) and
 :data:`ABA_MIN_DOF_COMPILED` (the numba kernels, :mod:`motordyn.dynamics.kernels_aba`) are the
-``nv`` from which ``forward_dynamics`` takes the ABA.
+``nv`` from which ``forward_dynamics`` takes the ABA.  From the compiled threshold on, the
+compiled ``∂H/∂q``, ``q̇ = M⁻¹ p`` and ``velocities`` take ``M⁻¹ b`` from it too (the ABA at
+``v = 0``, ``τ = b``, without gravity).
 
 **Mimic joints.** A mimic coupling ``v_col = G v`` ties columns of different bodies, so the
 joint-space inertia ``Gᵀ M_col G`` is no longer that of a tree and the tree ABA does not apply;
