@@ -37,7 +37,7 @@ from motordyn.control.references import Constant
 from motordyn.dynamics import kernels as K
 from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
 from motordyn.dynamics.kernels_algebra import CACHE
-from motordyn.dynamics.kernels import hamilton1, momenta1
+from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
 from motordyn.dynamics.solve import MAX_CONDITION
 
 __all__ = ["simulate", "unsupported", "LAWS"]
@@ -128,13 +128,11 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
     rule refuses (the caller then runs the Python loop), or -1.  Writes rows ``0..stop[b]``
     of ``Q, V, X, U`` (``stop[b] = -1``: ran to the end)."""
     B, n = Q0.shape
+    mc, diag = subtree_masses(rbp), np.empty((1, 2))
     for b in range(B):
         q, v, p = Q0[b].copy(), V0[b].copy(), np.empty(n)
         momenta1(q, Em, v, rbp, p)
         dHdq, rate, qdot = np.empty(n), np.empty(n), np.empty(n)
-        lo, hi = hamilton1(q, Em, p, rbp, dHdq, rate, qdot)
-        if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
-            return b
         z, w, u, qn, pn = np.zeros(n), np.zeros(n), np.empty(n), np.empty(n), np.empty(n)
         E0 = frozen_energy(n, Em, rbm) if code == BANGBANG else 0.0
         qm, vm = q, v
@@ -142,7 +140,22 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
             qm, vm = q + noise[0, 0, b], v + noise[0, 1, b]
         if code == ISMC:
             ismc_reset(qm, vm, qd, mats[4], z, w)
+        finite = True
         for i in range(steps + 1):
+            if finite:                                     # the plant at step i: ∂H/∂q, q̇ (one call site)
+                lo, hi = hamilton_lane(q, Em, p, rbp, mc, diag, dHdq, rate, qdot)
+                if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
+                    return b
+            else:
+                qdot[:] = np.nan
+            if i > 0:
+                slow = True
+                for j in range(n):
+                    slow &= np.abs(qdot[j]) <= max_velocity              # NaN compares False
+                if not slow:
+                    stop[b] = i - 1
+                    break
+                v = qdot                                   # step i's q̇ (step 0 records v0)
             if noise.shape[0]:
                 qm, vm = q + noise[i + 1, 0, b], v + noise[i + 1, 1, b]
             else:
@@ -158,24 +171,11 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
                 Q[i, b, j], V[i, b, j], X[i, b, j], U[i, b, j] = q[j], v[j], p[j], u[j]
             if i == steps:
                 break
-            finite = True                                  # explicit Euler on (q, p), into fresh buffers
+            finite = True                                  # explicit Euler on (q, p), into the other buffers
             for j in range(n):
                 qn[j] = q[j] + dt * qdot[j]
                 pn[j] = p[j] + dt * ((u[j] + dist_t[i, j]) - dHdq[j])
                 finite &= np.isfinite(qn[j]) and np.isfinite(pn[j])
-            v = qdot                                       # the new q̇ overwrites it (v is recorded already)
-            if finite:
-                lo, hi = hamilton1(qn, Em, pn, rbp, dHdq, rate, qdot)
-                if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
-                    return b
-            else:
-                qdot[:] = np.nan
-            slow = True
-            for j in range(n):
-                slow &= np.abs(qdot[j]) <= max_velocity                  # NaN compares False
-            if not slow:
-                stop[b] = i
-                break
             q, qn, p, pn = qn, q, pn, p
     return -1
 

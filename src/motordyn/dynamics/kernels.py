@@ -224,14 +224,20 @@ def mass_from(L, h, Io, rb, M):
 
 
 @njit(**BLOCK_JIT)
+def hamilton_lane(q, Em, p, rb, mc, diag, dq, pd, qd):
+    """:func:`hamilton1` given the subtree masses ``mc`` and a (1, 2) scratch ``diag`` (the compiled
+    rollout makes both once per batch, not once per step)."""
+    n = p.shape[0]
+    hamilton_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), p.reshape((1, n)), rb,
+                   mc, 0, 1, False, dq.reshape((1, n)), pd.reshape((1, n)), qd.reshape((1, n)), diag, 1)
+    return diag[0, 0], diag[0, 1]
+
+
+@njit(**BLOCK_JIT)
 def hamilton1(q, Em, p, rb, dq, pd, qd):
     """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of one state (:mod:`~motordyn.dynamics.kernels_simd_hamilton`, one
     lane: bit for bit the batch drivers' result); returns the Cholesky diagonal range ``(lo, hi)``."""
-    n, diag = p.shape[0], np.empty((1, 2))
-    hamilton_block(q.reshape((1, q.shape[0])), Em.reshape((1,) + Em.shape), p.reshape((1, n)), rb,
-                   subtree_masses(rb), 0, 1, False, dq.reshape((1, n)), pd.reshape((1, n)), qd.reshape((1, n)),
-                   diag, 1)
-    return diag[0, 0], diag[0, 1]
+    return hamilton_lane(q, Em, p, rb, subtree_masses(rb), np.empty((1, 2)), dq, pd, qd)
 
 
 @njit(**JIT)
