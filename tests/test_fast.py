@@ -155,7 +155,8 @@ def test_packed_robot_unpacks_to_the_same_arrays(source):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         rb = motordyn.load(source)._rb
-    back = robot(pack(rb))
+    pk = pack(rb)
+    back = robot(pk)                            # borrowed views: valid while pk lives
     for field in rb._fields:
         a, b = np.asarray(getattr(rb, field)), np.asarray(getattr(back, field))
         assert a.shape == b.shape and np.array_equal(a, b), field

@@ -16,8 +16,18 @@ __all__ = ["PublicInterface"]
 _TERMS = ("M", "C", "g", "p", "bias")
 
 
+def _general(*xs):
+    return None
+
+
 class PublicInterface(DerivativeInterface):
     """The methods every :class:`~motordyn.Dynamics` offers, whatever its backend."""
+
+    #: lean one-state calls of ``τ``, ``M`` and ``q̈`` that a backend may set on an instance
+    #: (the compiled GA backend does: :mod:`motordyn.dynamics.fast_one`); each takes the
+    #: method's arguments and returns the result, or ``None`` for the general path
+    #: (:meth:`~motordyn.Dynamics._call`), which then validates, converts and computes
+    _one_rnea = _one_mass = _one_forward = staticmethod(_general)
 
     def inverse_dynamics(self, q, v, a, out=None):
         """Joint torques ``τ = M(q) a + C(q, v) v + g(q)`` (Eqs. 51, 55).
@@ -35,6 +45,10 @@ class PublicInterface(DerivativeInterface):
         -------
         ndarray, shape (nv,) or (B, nv)
         """
+        if out is None:
+            res = self._one_rnea(q, v, a)
+            if res is not None:
+                return res
         return self._call(self._rnea, out=out, shape=(self.nv,), q=q, v=v, a=a)
 
     def mass_matrix(self, q, out=None):
@@ -52,6 +66,10 @@ class PublicInterface(DerivativeInterface):
         -------
         ndarray, shape (nv, nv) or (B, nv, nv)
         """
+        if out is None:
+            res = self._one_mass(q)
+            if res is not None:
+                return res
         return self._call(self._mass, out=out, shape=(self.nv, self.nv), q=q)
 
     def coriolis_matrix(self, q, v, out=None):
@@ -129,6 +147,10 @@ class PublicInterface(DerivativeInterface):
         SingularMassMatrixError
             If ``M(q)`` is singular or ill-conditioned at one of the configurations.
         """
+        if out is None:
+            res = self._one_forward(q, v, tau)
+            if res is not None:
+                return res
         return self._call(self._forward, out=out, shape=(self.nv,), q=q, v=v, tau=tau)
 
     def momenta(self, q, v, out=None):

@@ -18,6 +18,7 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.dynamics import kernels as K
 from motordyn.dynamics import kernels_aba as KA
+from motordyn.dynamics import fast_one
 from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
@@ -136,6 +137,7 @@ class FastGADynamics(GADynamics):
         self._pk = K.pack(self._rb)                    # what the drivers take
         self._pk_free = K.pack(self._rb._replace(Gr=np.zeros(6)))   # the same robot without gravity
         self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
+        fast_one.install(self)                         # the lean one-state calls of τ, M and q̈
 
     # ------------------------------------------------------------ calling the kernels
     def _motors(self, q):

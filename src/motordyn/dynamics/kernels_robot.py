@@ -3,6 +3,14 @@
 Every kernel reads the model through one :class:`Robot` tuple of arrays; a batch driver
 takes it packed (:func:`pack`: one integer and one float array) and unpacks views of it
 (:func:`robot`) before its loop.
+
+The views are borrowed (:func:`borrowed`): they do not own a reference to the packed arrays,
+which the caller keeps alive for the call.  numba counts the references of an array view it
+passes around, with an atomic operation each time, and it could not elide the counts of the
+18 views of a :class:`Robot` handed to the inlined functions of a driver: about 190 atomic
+operations a call, 40 % of the time of a one-state call of ``τ`` or ``M`` on ur5 (``perf``),
+and a cache line that two threads of a parallel driver share.  A borrowed view has no
+reference to count.
 """
 
 from __future__ import annotations
@@ -10,7 +18,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import carray, njit, types
+from numba.extending import intrinsic
 
 from motordyn.dynamics.kernels_algebra import JIT
 
@@ -51,10 +60,26 @@ def _cut(a, o, n):
     return a[o:o + n], o + n
 
 
+@intrinsic
+def _data(typingctx, arr):
+    """The data pointer of the array ``arr`` (for :func:`numba.carray`)."""
+    def codegen(context, builder, signature, args):
+        return context.make_array(signature.args[0])(context, builder, args[0]).data
+    return types.CPointer(arr.dtype)(arr), codegen
+
+
+@njit(inline="always", **JIT)
+def borrowed(a):
+    """A view of the contiguous 1-D array ``a`` that holds no reference to it: valid while the
+    caller keeps ``a`` (a driver's argument) alive, and free of reference counting."""
+    return carray(_data(a), a.shape)
+
+
 @njit(inline="always", **JIT)
 def robot(pk):
-    """The :class:`Robot` of views into the packed arrays ``pk = (ints, floats)`` of :func:`pack`."""
-    ri, rf = pk
+    """The :class:`Robot` of borrowed views into the packed arrays ``pk = (ints, floats)`` of
+    :func:`pack`, a driver's argument (valid for the call)."""
+    ri, rf = borrowed(pk[0]), borrowed(pk[1])
     nb, nc = ri[0], ri[1]
     parent, o = _cut(ri, 2, nb)
     kind, o = _cut(ri, o, nb)

@@ -27,6 +27,10 @@ __all__ = ["TASKS", "warm", "warm_task"]
 TASKS = ("hamiltonian_blocks", "forward_derivatives", "rnea_derivatives", "rollout", "coriolis",
          "jacobians_dot", "jacobians", "gravity_derivative", "hamilton", "forward", "mass_solve", "aba",
          "rnea", "mass_matrix", "momenta", "energies")
+#: the tasks whose term has a lean one-state call (:mod:`motordyn.dynamics.fast_one`), and that call
+#: on one state ``(nq,)``, ``(nv,)``
+LEAN = {"rnea": lambda dyn, q, v: dyn.inverse_dynamics(q, v, v), "mass_matrix": lambda dyn, q, v: dyn.mass_matrix(q),
+        "forward": lambda dyn, q, v: dyn.forward_dynamics(q, v, v)}
 #: the robot every task runs on (2 revolute joints: quick to load; the kernels are the same)
 ROBOT = "planar_2dof"
 
@@ -82,6 +86,8 @@ def warm_task(task):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")
     for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers
         _calls(dyn, task, B)()
+    if task in LEAN:                                   # and the lean one-state call (fast_one.py)
+        LEAN[task](dyn, dyn.random_configuration(np.random.default_rng(0)), np.ones(dyn.nv))
     return time.perf_counter() - t0
 
 

@@ -1,0 +1,147 @@
+"""The lean path of a one-state call of ``τ``, ``M`` and ``q̈`` on the compiled GA backend.
+
+A call of one state, ``q`` of shape ``(nq,)`` and the others ``(nv,)``, all float64 C-contiguous
+writable ndarrays, and no ``out=``, is the common case of a control loop.  On it the general
+path (:meth:`motordyn.Dynamics._call`) spends more time in Python than the kernel computes:
+validating in Python, batching, finding the driver, allocating.  The lean path checks the
+shapes and types in Python and hands the arrays to a driver of
+:mod:`motordyn.dynamics.kernels_one`, which checks finiteness and the quaternions itself.
+
+The checks are those of the general path, and so is the result, bit for bit (the same
+one-lane block).  Where anything is unusual (another type, dtype, layout or shape; a NaN or
+inf; a quaternion that is not unit; a mass matrix the Cholesky rule refuses) the lean path
+returns ``None`` and the caller takes the general path, which converts the input, or names
+the argument and says what is wrong.  The lean path calls the driver's compiled entry point,
+without numba's dispatcher (which costs 0.2-0.45 µs a call in typing the arguments): its
+Python checks (an ndarray, not a subclass; float64; the shape; C-contiguous, aligned and
+writable) are exactly the type the entry point was compiled for.
+"""
+
+from __future__ import annotations
+
+import threading
+import warnings
+
+import numpy as np
+
+from motordyn.dynamics import solve
+from motordyn.dynamics.inputs import QUATERNION_TOLERANCE
+
+__all__ = ["install"]
+
+#: driver name → its compiled entry point for the canonical types, or ``None`` where it failed
+#: to compile (the general path serves); set at the first call of a process
+_ENTRY = {}
+_LOCK = threading.Lock()
+
+
+def _prime(name, args):
+    """The entry point of the driver ``name`` of :mod:`~motordyn.dynamics.kernels_one`, compiled
+    (or loaded from the cache) for the types of ``args``, canonical arrays made for it; ``None``
+    where it does not compile."""
+    with _LOCK:
+        if name not in _ENTRY:
+            from motordyn.dynamics import kernels_one
+            from motordyn.dynamics.fast import KernelFallbackWarning
+            kernel = kernels_one.SERIAL[name]
+            try:
+                kernel(*args)
+                _ENTRY[name] = kernel.overloads[tuple(kernel.typeof_pyval(a) for a in args)].entry_point
+            except Exception as e:                    # noqa: BLE001 - any compile failure falls back
+                _ENTRY[name] = None
+                warnings.warn(f"motordyn's one-state kernel {name!r} failed to compile ({e!r}); one-state "
+                              "calls take the general path (same results, slower)",
+                              KernelFallbackWarning, stacklevel=5)
+        return _ENTRY[name]
+
+
+def install(dyn):
+    """Give ``dyn``, a :class:`~motordyn.dynamics.fast.FastGADynamics`, its lean one-state calls.
+
+    Sets ``dyn._one_rnea(q, v, a)``, ``dyn._one_mass(q)`` and ``dyn._one_forward(q, v, tau)``
+    (the hooks of :class:`motordyn.dynamics._interface.PublicInterface`), each returning the
+    result or ``None`` (then the general path decides).  The first call primes the driver and
+    puts the lean call itself in its place.  Nothing is set where the kernels do not make every
+    joint motor themselves, nor ``_one_forward`` where forward dynamics takes the ABA.
+
+    Parameters
+    ----------
+    dyn : FastGADynamics
+    """
+    from motordyn.dynamics import kernels_one
+    from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
+
+    if dyn._numpy_motors:
+        return
+    nd, empty, f64 = np.ndarray, np.empty, np.dtype(np.float64)
+    nv, sq, sv, smm = dyn.nv, (dyn.nq,), (dyn.nv,), (dyn.nv, dyn.nv)
+    pk, tol = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], _subtree_masses(dyn._rb)), QUATERNION_TOLERANCE
+    zq, zv = np.zeros(sq), np.zeros(sv)
+
+    def rnea(entry):
+        def rnea(q, v, a):
+            if (type(q) is nd and type(v) is nd and type(a) is nd and q.shape == sq and v.shape == sv
+                    and a.shape == sv and q.dtype is f64 and v.dtype is f64 and a.dtype is f64
+                    and q.flags.carray and v.flags.carray and a.flags.carray):
+                out = empty(nv)
+                total = entry(q, v, a, pk, tol, out)
+                if total - total == 0.0:              # (NaN: not finite, or a check failed)
+                    return out
+            return None
+        return rnea
+
+    def mass(entry):
+        def mass(q):
+            if type(q) is nd and q.shape == sq and q.dtype is f64 and q.flags.carray:
+                out = empty(smm)
+                total = entry(q, pk, tol, out)
+                if total - total == 0.0:
+                    return out
+            return None
+        return mass
+
+    def forward(entry):
+        def forward(q, v, tau):
+            if (type(q) is nd and type(v) is nd and type(tau) is nd and q.shape == sq and v.shape == sv
+                    and tau.shape == sv and q.dtype is f64 and v.dtype is f64 and tau.dtype is f64
+                    and q.flags.carray and v.flags.carray and tau.flags.carray):
+                out = empty(nv)
+                total = entry(q, v, tau, pk, tol, solve.MAX_CONDITION, out)
+                if total - total == 0.0:
+                    return out
+            return None
+        return forward
+
+    calls = {"_one_rnea": (rnea, "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
+             "_one_mass": (mass, "mass_state_one", (zq, pk, tol, empty(smm))),
+             "_one_forward": (forward, "forward_state_one",
+                              (zq, zv, zv, pk, tol, solve.MAX_CONDITION, empty(sv)))}
+    if aba_applies(dyn, ABA_MIN_DOF_COMPILED):
+        del calls["_one_forward"]
+    for attr, (f, name, args) in calls.items():
+        setattr(dyn, attr, _primer(dyn, attr, f, name, args))
+
+
+def _subtree_masses(rb):
+    """``m^c`` of every body (:func:`motordyn.dynamics.kernels_simd.subtree_masses`, here in numpy)."""
+    mc = np.array(rb.mass, dtype=np.float64)
+    for i in range(len(mc) - 1, -1, -1):
+        if rb.parent[i] >= 0:
+            mc[rb.parent[i]] += mc[i]
+    return mc
+
+
+def _none(*xs):
+    return None
+
+
+def _primer(dyn, attr, make, name, args):
+    """The first call of ``dyn.<attr>``: prime the driver (:func:`_prime`), put the lean call
+    ``make(entry point)`` (or, where it failed to compile, a call that always defers to the
+    general path) in its place, and call that."""
+    def first(*xs):
+        entry = _prime(name, args)
+        f = _none if entry is None else make(entry)
+        setattr(dyn, attr, f)
+        return f(*xs)
+    return first
