@@ -23,7 +23,7 @@ from numba.extending import intrinsic
 
 from motordyn.dynamics.kernels_algebra import JIT
 
-__all__ = ["Robot", "pack", "robot"]
+__all__ = ["Robot", "borrowed_robot", "pack", "robot"]
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
 #: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
@@ -70,8 +70,10 @@ def _data(typingctx, arr):
 
 @njit(inline="always", **JIT)
 def borrowed(a):
-    """A view of the contiguous 1-D array ``a`` that holds no reference to it: valid while the
-    caller keeps ``a`` (a driver's argument) alive, and free of reference counting."""
+    """A view of the C-contiguous array ``a`` that holds no reference to it: valid while the
+    caller keeps ``a`` (a driver's argument) alive, and free of reference counting.  Called from
+    Python, :func:`robot` and :func:`borrowed_robot` return arrays valid only while their argument
+    lives."""
     return carray(_data(a), a.shape)
 
 
@@ -101,3 +103,14 @@ def robot(pk):
     return Robot(parent, kind, jq, jmu, joff, frames.reshape((nb, 8)), motor, cstart, cbody,
                  screws.reshape((nc, 6)), gi, gm, ident, mass, com.reshape((nb, 3)),
                  Ic.reshape((nb, 3, 3)), Gr, rf[o:o + 3])
+
+
+@njit(inline="always", **JIT)
+def borrowed_robot(rb):
+    """``rb`` (a :class:`Robot` of arrays a kernel was given) as borrowed views (:func:`borrowed`),
+    valid while the caller keeps ``rb`` alive: for a kernel that passes the robot to other
+    compiled functions many times (the compiled rollout, at every step)."""
+    return Robot(borrowed(rb.parent), borrowed(rb.kind), borrowed(rb.jq), borrowed(rb.jmu), borrowed(rb.joff),
+                 borrowed(rb.frames), borrowed(rb.motor), borrowed(rb.cstart), borrowed(rb.cbody),
+                 borrowed(rb.screws), borrowed(rb.gi), borrowed(rb.gm), rb.ident, borrowed(rb.mass),
+                 borrowed(rb.com), borrowed(rb.Ic), borrowed(rb.Gr), borrowed(rb.g))
