@@ -48,7 +48,7 @@ def _general(dyn, method, args):
 
 def _lean_is_installed(dyn, method):
     hook = getattr(dyn, TERMS[method][0])
-    return hook.__qualname__.startswith("install.") and hook.__name__ != "first"
+    return hook.__qualname__.startswith("install.") and hook.__name__ in ("call", "mass")
 
 
 @pytest.mark.parametrize("method", list(TERMS))

@@ -78,17 +78,19 @@ def install(dyn):
     pk, tol = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], _subtree_masses(dyn._rb)), QUATERNION_TOLERANCE
     zq, zv = np.zeros(sq), np.zeros(sv)
 
-    def rnea(entry):
-        def rnea(q, v, a):
+    def state(entry, rule):
+        """The lean call of ``τ(q, v, a)`` or (``rule``: with the singular-``M`` bound) ``q̈(q, v, τ)``."""
+        def call(q, v, a):
             if (type(q) is nd and type(v) is nd and type(a) is nd and q.shape == sq and v.shape == sv
                     and a.shape == sv and q.dtype is f64 and v.dtype is f64 and a.dtype is f64
                     and q.flags.carray and v.flags.carray and a.flags.carray):
                 out = empty(nv)
-                total = entry(q, v, a, pk, tol, out)
+                total = (entry(q, v, a, pk, tol, solve.MAX_CONDITION, out) if rule else
+                         entry(q, v, a, pk, tol, out))
                 if total - total == 0.0:              # (NaN: not finite, or a check failed)
                     return out
             return None
-        return rnea
+        return call
 
     def mass(entry):
         def mass(q):
@@ -100,21 +102,9 @@ def install(dyn):
             return None
         return mass
 
-    def forward(entry):
-        def forward(q, v, tau):
-            if (type(q) is nd and type(v) is nd and type(tau) is nd and q.shape == sq and v.shape == sv
-                    and tau.shape == sv and q.dtype is f64 and v.dtype is f64 and tau.dtype is f64
-                    and q.flags.carray and v.flags.carray and tau.flags.carray):
-                out = empty(nv)
-                total = entry(q, v, tau, pk, tol, solve.MAX_CONDITION, out)
-                if total - total == 0.0:
-                    return out
-            return None
-        return forward
-
-    calls = {"_one_rnea": (rnea, "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
+    calls = {"_one_rnea": (lambda entry: state(entry, False), "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
              "_one_mass": (mass, "mass_state_one", (zq, pk, tol, empty(smm))),
-             "_one_forward": (forward, "forward_state_one",
+             "_one_forward": (lambda entry: state(entry, True), "forward_state_one",
                               (zq, zv, zv, pk, tol, solve.MAX_CONDITION, empty(sv)))}
     if aba_applies(dyn, ABA_MIN_DOF_COMPILED):
         del calls["_one_forward"]
