@@ -21,13 +21,16 @@ import numpy as np
 
 __all__ = ["error_norm", "settling_time", "overshoot", "steady_state_error", "rms_error",
            "max_error", "iae", "control_effort", "chattering", "max_abs_u", "summary",
-           "to_json_safe", "UNITS"]
+           "to_json_safe", "UNITS", "BAND", "WINDOW"]
 
 #: unit of each :func:`summary` metric, for revolute joints (a prismatic joint's error is in
 #: m and its force in N)
 UNITS = {"final_error": "rad", "rms_error": "rad", "max_error": "rad", "settling_time": "s",
          "overshoot": "%", "steady_state_error": "rad", "iae": "rad·s",
          "control_effort": "N²·m²·s", "chattering": "N·m/s", "max_abs_u": "N·m"}
+#: :func:`summary`'s settling band (of ``‖e(0)‖``) and steady-state window (of the duration)
+BAND, WINDOW = 0.02, 0.1
+
 
 def _traj(x, name):
     x = np.asarray(x, dtype=float)
@@ -72,7 +75,7 @@ def error_norm(e):
     return np.linalg.norm(_traj(e, "e"), axis=-1)
 
 
-def settling_time(t, e, band=0.02):
+def settling_time(t, e, band=BAND):
     """First time after which ``‖e‖`` stays within ``band · ‖e(0)‖`` until the end.
 
     If ``‖e(0)‖ = 0`` the band is absolute: ``band`` [rad]. The result is the first sample
@@ -96,13 +99,16 @@ def settling_time(t, e, band=0.02):
     if not band > 0:
         raise ValueError(f"band must be > 0, got {band}")
     r = error_norm(e)
-    t = _time(t, len(r))
+    return _out(_settling(_time(t, len(r)), r, band))
+
+
+def _settling(t, r, band):
+    """:func:`settling_time` of the error norms ``r`` (T,) or (T, B) on the validated ``t``."""
     limit = np.where(r[0] > 0, band * r[0], band)
     outside = r > limit
     last = len(r) - 1 - np.argmax(outside[::-1], axis=0)   # last out-of-band sample
     settled = t[np.minimum(last + 1, len(r) - 1)] - t[0]
-    ts = np.where(~outside.any(axis=0), 0.0, np.where(last == len(r) - 1, np.inf, settled))
-    return _out(ts)
+    return np.where(~outside.any(axis=0), 0.0, np.where(last == len(r) - 1, np.inf, settled))
 
 
 def overshoot(e):
@@ -122,14 +128,17 @@ def overshoot(e):
     float or ndarray, shape (B,)
         Overshoot [%], >= 0.
     """
-    e = _traj(e, "e")
+    e = np.ascontiguousarray(_traj(e, "e"))          # extremes over time: fastest time-major, exact
     e0 = e[0]
-    past = np.where(e0 != 0, -np.sign(e0) * e, np.abs(e)).max(axis=0).clip(min=0)
+    # max_t(-sign(e0) e) is -min_t e where e0 > 0 and max_t e where e0 < 0 (exactly)
+    past = np.where(e0 > 0, -e.min(axis=0), e.max(axis=0))
+    if not np.all(e0 != 0):
+        past = np.where(e0 != 0, past, np.abs(e).max(axis=0))
     ref = np.where(e0 != 0, np.abs(e0), 1.0)
-    return _out(100.0 * np.max(past / ref, axis=-1))
+    return _out(100.0 * np.max(past.clip(min=0) / ref, axis=-1))
 
 
-def steady_state_error(t, e, window=0.1):
+def steady_state_error(t, e, window=WINDOW):
     """Time average of ``‖e‖`` over the last ``window`` fraction of the run.
 
     Parameters
@@ -149,11 +158,15 @@ def steady_state_error(t, e, window=0.1):
     if not 0 < window <= 1:
         raise ValueError(f"window must be in (0, 1], got {window}")
     r = error_norm(e)
-    t = _time(t, len(r))
+    return _out(_steady(_time(t, len(r)), r, window))
+
+
+def _steady(t, r, window):
+    """:func:`steady_state_error` of the error norms ``r`` on the validated ``t``."""
     keep = t >= t[-1] - window * (t[-1] - t[0])
     if keep.sum() < 2:
-        return _out(r[-1])
-    return _out(_trapz(r[keep], t[keep]) / (t[-1] - t[keep][0]))
+        return r[-1]
+    return _trapz(r[keep], t[keep]) / (t[-1] - t[keep][0])
 
 
 def rms_error(t, e):
@@ -172,8 +185,12 @@ def rms_error(t, e):
         RMS error norm [rad].
     """
     r = error_norm(e)
-    t = _time(t, len(r))
-    return _out(np.sqrt(_trapz(r**2, t) / (t[-1] - t[0])))
+    return _out(_rms(_time(t, len(r)), r))
+
+
+def _rms(t, r):
+    """:func:`rms_error` of the error norms ``r`` on the validated ``t``."""
+    return np.sqrt(_trapz(r**2, t) / (t[-1] - t[0]))
 
 
 def max_error(e):
@@ -230,7 +247,7 @@ def control_effort(t, u):
     return _out(_trapz(np.sum(u**2, axis=-1), _time(t, len(u))))
 
 
-def chattering(t, u):
+def chattering(t, u, per_joint=False):
     """Total variation of ``u`` per second, ``Σ_k ‖u_{k+1} - u_k‖₁ / (t[-1] - t[0])``.
 
     Parameters
@@ -239,15 +256,23 @@ def chattering(t, u):
         Sample times [s].
     u : array_like, shape (T, m) or (T, B, m)
         Control torques [N·m].
+    per_joint : bool, optional
+        Each joint's own total variation per second instead of their sum: that of
+        ``u[:, j:j + 1]`` for a single run (T, m), of each run's ``u[:, b, j:j + 1]`` on its
+        own for a batch.  Default False.
 
     Returns
     -------
     float or ndarray, shape (B,)
-        Chattering [N·m/s], summed over joints.
+        Chattering [N·m/s], summed over joints; with ``per_joint``, an ndarray of shape
+        (m,) or (B, m).
     """
     u = _traj(u, "u")
     t = _time(t, len(u))
-    return _out(np.abs(np.diff(u, axis=0)).sum(axis=(0, -1)) / (t[-1] - t[0]))
+    variation = np.abs(np.diff(u, axis=0))
+    if per_joint:              # each joint's steps in one contiguous row: summed as on its own
+        return np.ascontiguousarray(np.moveaxis(variation, 0, -1)).sum(axis=-1) / (t[-1] - t[0])
+    return _out(variation.sum(axis=(0, -1)) / (t[-1] - t[0]))
 
 
 def max_abs_u(u):
@@ -292,14 +317,16 @@ def summary(t, e, u):
     if u.shape[:-1] != e.shape[:-1]:
         lead = ", ".join(map(str, e.shape[:-1]))
         raise ValueError(f"u must have shape ({lead}, m) to match e, got {u.shape}")
+    r = np.linalg.norm(e, axis=-1)                     # error_norm(e), once for every metric
+    t = _time(t, len(r))
     values = {
-        "final_error": _out(error_norm(e)[-1]),
-        "rms_error": rms_error(t, e),
-        "max_error": max_error(e),
-        "settling_time": settling_time(t, e),
+        "final_error": _out(r[-1]),
+        "rms_error": _out(_rms(t, r)),
+        "max_error": _out(r.max(axis=0)),
+        "settling_time": _out(_settling(t, r, BAND)),
         "overshoot": overshoot(e),
-        "steady_state_error": steady_state_error(t, e),
-        "iae": iae(t, e),
+        "steady_state_error": _out(_steady(t, r, WINDOW)),
+        "iae": _out(_trapz(r, t)),
         "control_effort": control_effort(t, u),
         "chattering": chattering(t, u),
         "max_abs_u": max_abs_u(u),

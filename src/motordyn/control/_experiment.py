@@ -13,6 +13,7 @@ from motordyn.analysis import metrics
 from motordyn.control.references import Constant
 from motordyn.control._simargs import check_noise, check_saturation
 from motordyn.control.simulate import simulate
+from motordyn.dynamics.base import all_finite
 
 __all__ = ["Experiment", "summary"]
 
@@ -174,8 +175,8 @@ class Experiment:
             results to rounding, no controller signals) where it applies, the Python loop
             elsewhere.  Default False: the Python loop.
         energies : bool, optional
-            With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN and saves their
-            pass over every recorded state.  Default True.
+            With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN (read-only) and
+            saves their pass over every recorded state.  Default True.
 
         Returns
         -------
@@ -228,19 +229,24 @@ def summary(traj):
         than two finite samples gets ``nan`` everywhere.
     """
     T, B, _ = traj.q.shape
-    ok = np.all(np.isfinite(traj.q) & np.isfinite(traj.tau) & np.isfinite(traj.q_ref), axis=-1)   # (T, B)
-    whole = np.flatnonzero(ok.all(axis=0)) if T >= 2 else np.zeros(0, dtype=int)
+    e, tau = traj.error, traj.tau
+    if all_finite(traj.q, tau, traj.q_ref):          # the common case: one sum per array
+        ok, reached = None, np.ones(B, dtype=bool)
+    else:
+        ok = np.all(np.isfinite(traj.q) & np.isfinite(tau) & np.isfinite(traj.q_ref), axis=-1)   # (T, B)
+        reached = ok.all(axis=0)
+    whole = np.flatnonzero(reached) if T >= 2 else np.zeros(0, dtype=int)
     runs = [None] * B
     if len(whole):                                   # the runs that reached the end: one batch call
-        got = metrics.summary(traj.t, traj.error[:, whole], traj.tau[:, whole])
+        got = metrics.summary(traj.t, e[:, whole], tau[:, whole])
         for i, b in enumerate(whole):
             runs[b] = {key: vals[i] for key, vals in got.items()}
-    for b in np.flatnonzero(~ok.all(axis=0)):
+    for b in np.flatnonzero(~reached):
         k = int(np.argmin(ok[:, b]))
         if k >= 2:
-            runs[b] = metrics.summary(traj.t[:k], traj.error[:k, b], traj.tau[:k, b])
-    keys = next((r.keys() for r in runs if r is not None),
-                metrics.summary(np.arange(2.0), np.zeros((2, 1)), np.zeros((2, 1))).keys())
+            runs[b] = metrics.summary(traj.t[:k], e[:k, b], tau[:k, b])
+    keys = next((r.keys() for r in runs if r is not None), None) or \
+        metrics.summary(np.arange(2.0), np.zeros((2, 1)), np.zeros((2, 1))).keys()
     runs = [r if r is not None else dict.fromkeys(keys, float("nan")) for r in runs]
     if B == 1:
         return runs[0]

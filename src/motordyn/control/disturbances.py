@@ -34,6 +34,12 @@ def _amplitude(x, name):
     return x
 
 
+def _per_time(d, times, n):
+    """``d(t, q, v)`` at ``q = v = 0`` for each of ``times``, as (T, n) rows."""
+    zeros = np.zeros((1, n))
+    return np.array([d(t, zeros, zeros)[0] for t in times], dtype=float).reshape(len(times), n)
+
+
 class Disturbance:
     """Base class: a torque ``d(t, q, v)`` of the shape of ``q``; supports ``d1 + d2``."""
 
@@ -67,6 +73,30 @@ class Disturbance:
                              f"has n = {q.shape[-1]} joints")
         return np.broadcast_to(d, q.shape).copy()
 
+    def sampled(self, times, n):
+        """The torques at ``times`` of a disturbance of time only, one row per time.
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Times (s).
+        n : int
+            Number of joints.
+
+        Returns
+        -------
+        ndarray, shape (T, n)
+            Row ``k`` is ``self(times[k], q, v)`` at ``q = v = 0`` (N·m or N), bit for bit;
+            :class:`Step` and :class:`Sine` evaluate all the times at once.
+        """
+        return _per_time(self, times, n)
+
+    def _rows(self, torques, times, n):
+        """``torques`` (T, 1) or (T, n) at ``times`` as (T, n), refused as :meth:`__call__` refuses."""
+        if len(times):
+            self(times[0], np.zeros((1, n)), np.zeros((1, n)))     # the amplitude's width check
+        return np.broadcast_to(torques, (len(times), n)).copy()
+
     def __add__(self, other):
         if not callable(other):
             return NotImplemented
@@ -97,6 +127,10 @@ class Step(Disturbance):
     def torque(self, t):
         return self.amplitude * (1.0 if t >= self.t0 else 0.0)
 
+    def sampled(self, times, n):
+        times = np.asarray(times, dtype=float)
+        return self._rows(self.amplitude * np.where(times >= self.t0, 1.0, 0.0)[:, None], times, n)
+
     def __repr__(self):
         return f"Step({self.amplitude.tolist()}, t0={self.t0:g})"
 
@@ -120,6 +154,10 @@ class Sine(Disturbance):
 
     def torque(self, t):
         return self.amplitude * np.sin(self.omega * t + self.phase)
+
+    def sampled(self, times, n):
+        times = np.asarray(times, dtype=float)
+        return self._rows(self.amplitude * np.sin(self.omega * times[:, None] + self.phase), times, n)
 
     def __repr__(self):
         return (f"Sine({self.amplitude.tolist()}, omega={self.omega.tolist()}, "
@@ -146,6 +184,12 @@ class Sum(Disturbance):
         out = np.zeros(q.shape)
         for d in self.terms:
             out = out + d(t, q, v)
+        return out
+
+    def sampled(self, times, n):
+        out = np.zeros((len(times), n))
+        for d in self.terms:
+            out = out + (d.sampled(times, n) if isinstance(d, Disturbance) else _per_time(d, times, n))
         return out
 
     def __repr__(self):

@@ -38,6 +38,7 @@ from motordyn.dynamics import kernels as K
 from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
 from motordyn.dynamics.kernels_algebra import CACHE
 from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
+from motordyn.dynamics.kernels_robot import borrowed_robot
 from motordyn.dynamics.solve import MAX_CONDITION
 
 __all__ = ["simulate", "unsupported", "LAWS"]
@@ -128,6 +129,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
     rule refuses (the caller then runs the Python loop), or -1.  Writes rows ``0..stop[b]``
     of ``Q, V, X, U`` (``stop[b] = -1``: ran to the end)."""
     B, n = Q0.shape
+    rbp, rbm = borrowed_robot(rbp), borrowed_robot(rbm)  # no reference counts at each step's calls
     mc, diag = subtree_masses(rbp), np.empty((1, 2))
     for b in range(B):
         q, v, p = Q0[b].copy(), V0[b].copy(), np.empty(n)
@@ -201,7 +203,8 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         As :func:`motordyn.control.simulate.simulate`.
     energies : bool, optional
         Compute ``H`` and ``H_local`` at every recorded state (default); ``False`` leaves
-        them NaN in the compiled path and saves that pass (the Python loop computes them).
+        them NaN (read-only) in the compiled path and saves that pass (the Python loop
+        computes them).
 
     Returns
     -------
@@ -226,10 +229,8 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     sat, noise = check_saturation(saturation, n), check_noise(noise_std)
     check_scalars(max_velocity, seed)
     steps = int(round(t_final / dt))
-    rec = sim._Record(steps, 1, B, n, n, dt)
-    zeros = np.zeros((1, n))
-    dist_t = np.array([disturbance(i * dt, zeros, zeros)[0] for i in range(steps)]) \
-        if disturbance is not None else np.zeros((steps, n))
+    rec = sim._Record(steps, 1, B, n, n, dt, blank=False)          # written below, row by row
+    dist_t = disturbance.sampled(np.arange(steps) * dt, n) if disturbance is not None else np.zeros((steps, n))
     draws = np.empty((0, 2, B, n))
     if noise.any():                                     # the Python path's stream: reset, then each step
         draws = np.random.default_rng(seed).standard_normal((steps + 2, 2, B, n))
@@ -254,9 +255,11 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     if bad >= 0:
         return python()
     runs = sim.Runs(B, sim.SYMPLECTIC_MAX_ITER, sim.SYMPLECTIC_TOL)
+    T = steps + 1 if (stop < 0).any() else int(stop.max()) + 1
     for b in np.flatnonzero(stop >= 0):
         runs.stop(np.arange(B) == b, stop[b] * dt + dt, "diverged")
-    T = steps + 1 if (stop < 0).any() else int(stop.max()) + 1
+        for x in (rec.Q, rec.V, rec.X, rec.U):                    # not recorded after it stopped
+            x[stop[b] + 1:T, b] = np.nan
     rec.index = list(range(T))
     rec.R[:T] = qd
     traj = sim._finish(plant, rec, True, runs, max_velocity, bool(energies))

@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 import warnings
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -287,9 +288,13 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
 
 
 class _Record:
-    """The recorded samples: every ``every``-th step, and the last one."""
+    """The recorded samples: every ``every``-th step, and the last one.
 
-    def __init__(self, steps, every, B, nq, n, dt):
+    The buffers start NaN (a stopped run is not recorded after it stops); ``blank=False``
+    leaves them uninitialized, for a caller that writes every sample it keeps.
+    """
+
+    def __init__(self, steps, every, B, nq, n, dt, blank=True):
         self.steps, self.every, self.dt, self.index = steps, every, dt, []
         samples = steps // every + 1 + (steps % every != 0)
         need = record_bytes(samples, B, n, nq)
@@ -302,8 +307,9 @@ class _Record:
                 f"joint(s) would take {need / 2**30:.3g} GiB, more than the limit of "
                 f"{MAX_RECORD_BYTES / 2**30:.3g} GiB (motordyn.control.simulate.MAX_RECORD_BYTES): "
                 f"record every {step} steps (record_dt = {step * dt:g} s) or more, or shorten the run")
-        self.Q, self.R = (np.full((samples, B, nq), np.nan) for _ in range(2))
-        self.V, self.X, self.U = (np.full((samples, B, n), np.nan) for _ in range(3))
+        make = partial(np.full, fill_value=np.nan) if blank else np.empty
+        self.Q, self.R = (make((samples, B, nq)) for _ in range(2))
+        self.V, self.X, self.U = (make((samples, B, n)) for _ in range(3))
         self.S = {}
 
     def wants(self, i):
@@ -321,15 +327,22 @@ class _Record:
 
 
 def _finish(plant, rec, canonical, runs, max_velocity, energies=True):
-    """Energies (and momenta, unless integrated) of the whole run in one batch call (``energies=False``: NaN)."""
+    """Energies (and momenta, unless integrated) of the whole run in one batch call.
+
+    ``energies=False``: ``H`` and ``H_local`` are read-only NaN arrays (broadcast views, no memory).
+    """
     k = len(rec.index)
     Q, V, U, R = rec.Q[:k], rec.V[:k], rec.U[:k], rec.R[:k]
     T, B, n = V.shape
     qs, vs = Q.reshape(T * B, -1), V.reshape(-1, n)
     P = rec.X[:k] if canonical else finite_rows(plant.batch.momenta, qs, vs).reshape(T, B, n)
     body_energies = plant.batch.body_energies
-    HL = finite_rows(lambda q, v: sum(body_energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1) \
-        if energies else np.full((T, B, plant.n_bodies), np.nan)
+    if energies:
+        HL = finite_rows(lambda q, v: sum(body_energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1)
+        H = HL.sum(-1)
+    else:
+        HL = np.broadcast_to(np.nan, (T, B, plant.n_bodies))
+        H = HL[..., 0]
     err = (Q - R) if plant.cspace.euclidean else finite_rows(
         lambda q, r: plant.batch.difference(r, q), qs, R.reshape(T * B, -1), n).reshape(T, B, n)
     status, reason = runs.finish()
@@ -337,7 +350,7 @@ def _finish(plant, rec, canonical, runs, max_velocity, energies=True):
     msg = "; ".join(m for m, on in ((runs.stop_message(max_velocity), diverged.any()),
                                     (runs.slow_message(), runs.slow_steps.any())) if on)
     return Trajectory(t=rec.dt * np.asarray(rec.index, dtype=float), q=Q, v=V, p=P, tau=U, q_ref=R,
-                      H=HL.sum(-1), H_local=HL, e=err, signals={name: s[:k] for name, s in rec.S.items()},
+                      H=H, H_local=HL, e=err, signals={name: s[:k] for name, s in rec.S.items()},
                       diverged=diverged, diverged_at=runs.stopped_at, message=msg,
                       status=status, reason=reason)
 

@@ -92,16 +92,40 @@ def _joint_chattering(traj, div):
     """Chattering of each joint's torque per run (``inf`` for a diverged run), as metrics.
 
     Columns ``chattering_j1`` .. ``chattering_j{MAX_JOINTS}``; joints the robot lacks are NaN.
+    A run is measured up to its first non-finite torque (``inf`` if that leaves fewer than
+    two samples).
     """
     from motordyn.analysis.metrics import chattering
+    from motordyn.dynamics.base import all_finite
 
-    out = np.full((MAX_JOINTS, len(div)), np.nan)
-    for b in range(len(div)):
-        ok = np.all(np.isfinite(traj.tau[:, b]), axis=-1)
-        k = len(ok) if ok.all() else int(np.argmin(ok))
-        out[:traj.tau.shape[-1], b] = np.inf if div[b] or k < 2 else [
-            chattering(traj.t[:k], traj.tau[:k, b, j:j + 1]) for j in range(traj.tau.shape[-1])]
+    T, B, n = traj.tau.shape
+    out = np.full((MAX_JOINTS, B), np.nan)
+    out[:n] = np.inf
+    if all_finite(traj.tau):
+        length = np.full(B, T)
+    else:
+        ok = np.all(np.isfinite(traj.tau), axis=-1)                     # (T, B)
+        length = np.where(ok.all(axis=0), T, np.argmin(ok, axis=0))
+    measured = ~np.asarray(div, dtype=bool) & (length >= 2)
+    whole = np.flatnonzero(measured & (length == T))
+    if len(whole):                     # one batch call (per joint and run: the same in any layout)
+        tau = traj.tau if len(whole) == B else traj.tau[:, whole]
+        out[:n, whole] = chattering(traj.t, tau, per_joint=True).T
+    for b in np.flatnonzero(measured & (length < T)):
+        out[:n, b] = chattering(traj.t[:length[b]], traj.tau[:length[b], b], per_joint=True)
     return {f"chattering_j{j + 1}": out[j] for j in range(MAX_JOINTS)}
+
+
+@functools.lru_cache(maxsize=None)
+def _experiment(robot):
+    """The preset experiment of ``robot`` (GA plant and model), built once per process.
+
+    Its cells differ only in controller and gains (:meth:`Experiment.with_settings` copies);
+    the plant, the model and their compiled data are shared, read-only.
+    """
+    from motordyn.control import experiments
+
+    return experiments.get(ROBOTS[robot][0], backend="ga")
 
 
 def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0, compiled=None):
@@ -121,13 +145,12 @@ def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, s
     Trajectory
     """
     from motordyn.control import controllers as ctl
-    from motordyn.control import experiments
 
     if compiled is None:
         import importlib.util
         compiled = importlib.util.find_spec("numba") is not None
-    preset, amp = ROBOTS[robot]
-    exp = experiments.get(preset, backend="ga").with_settings(
+    amp = ROBOTS[robot][1]
+    exp = _experiment(robot).with_settings(
         controller=getattr(ctl, controller),
         gains={k: np.asarray(v, dtype=float) if isinstance(v, list) else v
                for k, v in GAINS[robot][controller].items()})
