@@ -115,8 +115,8 @@ def test_compile_failure_falls_back_to_reference_with_one_warning(monkeypatch):
     monkeypatch.setattr(fast_module, "_FAILED", {})
     monkeypatch.setitem(fast_module._DRIVERS, "rnea", (_Broken(),) * 3)    # one-state, serial, parallel
     dyn = motordyn.load("ur5")
-    q = np.linspace(-1, 1, 6)[None]                  # a batch of one: the general path (one state: the lean
-    with pytest.warns(KernelFallbackWarning, match="'rnea' failed to compile") as rec:   # call, fast_one.py)
+    q = np.stack([np.linspace(-1, 1, 6)] * 2)        # a batch: the general path (one state, or a batch of
+    with pytest.warns(KernelFallbackWarning, match="'rnea' failed to compile") as rec:   # one: fast_one.py)
         tau = dyn.inverse_dynamics(q, q, q)
         tau2 = dyn.inverse_dynamics(q, 2 * q, q)
     assert len(rec) == 1

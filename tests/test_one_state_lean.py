@@ -76,8 +76,27 @@ def _unusual(x):
     big_endian = x.astype(">f8")
     return {"float32": (x.astype(np.float32), True), "list": (x.tolist(), True), "read-only": (ro, True),
             "strided": (wide[::2], True), "big-endian": (big_endian, True), "int": (np.round(x).astype(int), True),
-            "batch of one": (x[None], True), "masked": (np.ma.masked_array(x), False),
+            "a batch of one among single states": (x[None], True), "masked": (np.ma.masked_array(x), False),
             "too long": (np.r_[x, 0.0], False), "complex": (x.astype(complex), False)}
+
+
+@pytest.mark.parametrize("method", list(TERMS))
+def test_lean_call_serves_a_batch_of_one_with_the_general_paths_bits(dyn, method):
+    names = TERMS[method][1]
+    x = _state(dyn, 6)
+    args = [x[n][None] for n in names]                                      # every argument (1, k)
+    res = getattr(dyn, method)(*args)
+    assert getattr(dyn, TERMS[method][0])(*args) is not None
+    assert res.shape == ((1, dyn.nv) if method != "mass_matrix" else (1, dyn.nv, dyn.nv))
+    assert np.array_equal(res, _general(dyn, method, args))
+    assert np.array_equal(res[0], getattr(dyn, method)(*[x[n] for n in names]))
+    wide = [np.repeat(a, 2, axis=0)[:1] for a in args]                      # (1, k), a view of a (2, k)
+    assert getattr(dyn, TERMS[method][0])(*wide) is not None
+    for k in range(len(args)):                                              # one argument (1, k) but not contiguous
+        odd = list(args)
+        odd[k] = np.repeat(args[k], 2, axis=1)[:, ::2]
+        assert getattr(dyn, TERMS[method][0])(*odd) is None, k
+        assert np.array_equal(getattr(dyn, method)(*odd), res), k
 
 
 @pytest.mark.parametrize("method", list(TERMS))
@@ -90,6 +109,8 @@ def test_lean_call_defers_anything_else_to_the_general_path(method):
     for pos, name in enumerate(names):
         for label, (odd, accepted) in _unusual(x[name]).items():
             if label == "int" and name == "q":                             # (its quaternion is not unit)
+                continue
+            if label.startswith("a batch of one") and len(names) == 1:       # (then a batch of one: served)
                 continue
             args = [x[n] for n in names]
             args[pos] = odd
@@ -145,6 +166,19 @@ def test_lean_call_normalizes_and_refuses_quaternions_as_the_validator(source, o
             res = getattr(dyn, method)(*args)
             assert getattr(dyn, hook)(*args) is not None
             assert np.array_equal(res, _general(dyn, method, args)), method
+
+
+def test_lean_call_reads_the_quaternion_tolerance_at_each_call(monkeypatch):
+    from motordyn.dynamics import inputs
+    dyn = motordyn.load("solo12")
+    q = dyn.random_configuration(np.random.default_rng(5))
+    q[3:7] *= 1.0 + 0.5 * QUATERNION_TOLERANCE
+    dyn.mass_matrix(q)                                                   # (the first call primes)
+    assert dyn._one_mass(q) is not None
+    monkeypatch.setattr(inputs, "QUATERNION_TOLERANCE", 0.1 * QUATERNION_TOLERANCE)
+    assert dyn._one_mass(q) is None
+    with pytest.raises(ValueError, match=r"^q: the quaternion q\[3:7\] has norm"):
+        dyn.mass_matrix(q)
 
 
 def test_lean_forward_dynamics_leaves_a_singular_mass_matrix_to_the_rule(monkeypatch):

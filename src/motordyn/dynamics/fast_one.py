@@ -1,7 +1,8 @@
 """The lean path of a one-state call of ``τ``, ``M`` and ``q̈`` on the compiled GA backend.
 
-A call of one state, ``q`` of shape ``(nq,)`` and the others ``(nv,)``, all float64 C-contiguous
-writable ndarrays, and no ``out=``, is the common case of a control loop.  On it the general
+A call of one state, ``q`` of shape ``(nq,)`` and the others ``(nv,)`` (or a batch of one, every
+argument ``(1, k)``), all float64 C-contiguous writable ndarrays, and no ``out=``, is the common
+case of a control loop.  On it the general
 path (:meth:`motordyn.Dynamics._call`) spends more time in Python than the kernel computes:
 validating in Python, batching, finding the driver, allocating.  The lean path checks the
 shapes and types in Python and hands the arrays to a driver of
@@ -14,7 +15,9 @@ returns ``None`` and the caller takes the general path, which converts the input
 the argument and says what is wrong.  The lean path calls the driver's compiled entry point,
 without numba's dispatcher (which costs 0.2-0.45 µs a call in typing the arguments): its
 Python checks (an ndarray, not a subclass; float64; the shape; C-contiguous, aligned and
-writable) are exactly the type the entry point was compiled for.
+writable) are exactly the type the entry point was compiled for.  The two bounds, the quaternion tolerance
+(:data:`motordyn.dynamics.inputs.QUATERNION_TOLERANCE`) and the singular-``M`` bound
+(:data:`motordyn.dynamics.solve.MAX_CONDITION`), are read at every call, as the general path does.
 """
 
 from __future__ import annotations
@@ -24,8 +27,7 @@ import warnings
 
 import numpy as np
 
-from motordyn.dynamics import solve
-from motordyn.dynamics.inputs import QUATERNION_TOLERANCE
+from motordyn.dynamics import inputs, solve
 
 __all__ = ["install"]
 
@@ -75,31 +77,46 @@ def install(dyn):
         return
     nd, empty, f64 = np.ndarray, np.empty, np.dtype(np.float64)
     nv, sq, sv, smm = dyn.nv, (dyn.nq,), (dyn.nv,), (dyn.nv, dyn.nv)
-    pk, tol = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], _subtree_masses(dyn._rb)), QUATERNION_TOLERANCE
+    sq1, sv1 = (1, dyn.nq), (1, dyn.nv)
+    pk, tol = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], _subtree_masses(dyn._rb)), 1e-6
     zq, zv = np.zeros(sq), np.zeros(sv)
 
+    def plain(x, shape):
+        return type(x) is nd and x.shape == shape and x.dtype is f64 and x.flags.carray
+
     def state(entry, rule):
-        """The lean call of ``τ(q, v, a)`` or (``rule``: with the singular-``M`` bound) ``q̈(q, v, τ)``."""
+        """The lean call of ``τ(q, v, a)`` or (``rule``: with the singular-``M`` bound) ``q̈(q, v, τ)``:
+        one state, or a batch of one ``(1, nq)``, ``(1, nv)`` (given as its row's views)."""
+        def run(q, v, a, out):
+            if rule:
+                return entry(q, v, a, pk, inputs.QUATERNION_TOLERANCE, solve.MAX_CONDITION, out)
+            return entry(q, v, a, pk, inputs.QUATERNION_TOLERANCE, out)
+
         def call(q, v, a):
             if (type(q) is nd and type(v) is nd and type(a) is nd and q.shape == sq and v.shape == sv
                     and a.shape == sv and q.dtype is f64 and v.dtype is f64 and a.dtype is f64
                     and q.flags.carray and v.flags.carray and a.flags.carray):
                 out = empty(nv)
-                total = (entry(q, v, a, pk, tol, solve.MAX_CONDITION, out) if rule else
-                         entry(q, v, a, pk, tol, out))
-                if total - total == 0.0:              # (NaN: not finite, or a check failed)
-                    return out
-            return None
+                total = run(q, v, a, out)
+            elif plain(q, sq1) and plain(v, sv1) and plain(a, sv1):
+                out = empty(sv1)
+                total = run(q[0], v[0], a[0], out[0])
+            else:
+                return None
+            return out if total - total == 0.0 else None  # (NaN: not finite, or a check failed)
         return call
 
     def mass(entry):
         def mass(q):
             if type(q) is nd and q.shape == sq and q.dtype is f64 and q.flags.carray:
                 out = empty(smm)
-                total = entry(q, pk, tol, out)
-                if total - total == 0.0:
-                    return out
-            return None
+                total = entry(q, pk, inputs.QUATERNION_TOLERANCE, out)
+            elif plain(q, sq1):
+                out = empty((1, nv, nv))
+                total = entry(q[0], pk, inputs.QUATERNION_TOLERANCE, out[0])
+            else:
+                return None
+            return out if total - total == 0.0 else None
         return mass
 
     calls = {"_one_rnea": (lambda entry: state(entry, False), "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
