@@ -317,7 +317,7 @@ def summary(t, e, u):
     if u.shape[:-1] != e.shape[:-1]:
         lead = ", ".join(map(str, e.shape[:-1]))
         raise ValueError(f"u must have shape ({lead}, m) to match e, got {u.shape}")
-    r = np.linalg.norm(e, axis=-1)                     # error_norm(e), once for every metric
+    r = error_norm(e)                                  # once, for every metric below
     t = _time(t, len(r))
     values = {
         "final_error": _out(r[-1]),

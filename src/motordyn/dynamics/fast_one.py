@@ -78,7 +78,8 @@ def install(dyn):
     nd, empty, f64 = np.ndarray, np.empty, np.dtype(np.float64)
     nv, sq, sv, smm = dyn.nv, (dyn.nq,), (dyn.nv,), (dyn.nv, dyn.nv)
     sq1, sv1 = (1, dyn.nq), (1, dyn.nv)
-    pk, tol = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], _subtree_masses(dyn._rb)), 1e-6
+    pk = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], dyn._subtree_sum(dyn.model.mass[None])[0])
+    tol = inputs.QUATERNION_TOLERANCE                  # (the priming calls' value; calls read it anew)
     zq, zv = np.zeros(sq), np.zeros(sv)
 
     def plain(x, shape):
@@ -127,15 +128,6 @@ def install(dyn):
         del calls["_one_forward"]
     for attr, (f, name, args) in calls.items():
         setattr(dyn, attr, _primer(dyn, attr, f, name, args))
-
-
-def _subtree_masses(rb):
-    """``m^c`` of every body (:func:`motordyn.dynamics.kernels_simd.subtree_masses`, here in numpy)."""
-    mc = np.array(rb.mass, dtype=np.float64)
-    for i in range(len(mc) - 1, -1, -1):
-        if rb.parent[i] >= 0:
-            mc[rb.parent[i]] += mc[i]
-    return mc
 
 
 def _none(*xs):
