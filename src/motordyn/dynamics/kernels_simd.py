@@ -5,9 +5,10 @@ A block of up to :data:`WIDTH` states is copied in as ``(k, W)`` arrays; every s
 recursion is then a loop over the block's states of the same scalar formula (the ``*_at``
 functions below, one lane ``w`` each), which the compiler turns into packed vector
 instructions over states (``benchmarks/bench_batch_api.py`` greps the assembly).  The
-formulas are those of :mod:`motordyn.dynamics.kernels_algebra` (Eqs. 7-21 of the article);
-joint motors of ball, floating, planar and precomputed joints are built per state by
-:func:`~motordyn.dynamics.kernels_algebra.group_motor` (one or a few joints a robot).
+formulas are those of :mod:`motordyn.dynamics.kernels_algebra` (Eqs. 7-21 of the article).
+The joint motors are packed over the states too: of line joints with a branch-free ``sincos``
+(:func:`line_motors`), of floating and ball joints by :func:`quaternion_motors`; those of
+planar and precomputed joints are built per state (one or a few joints a robot).
 Tested equal to the numpy reference to 1e-12 (``tests/test_fast.py``).
 """
 
@@ -16,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import JIT, MOTOR, SLIDE, TURN, group_motor
+from motordyn.dynamics.kernels_algebra import BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, group_motor, sincos
 from motordyn.dynamics.kernels_robot import robot
 
 #: compile options of the block drivers (:mod:`motordyn.dynamics.kernels` compiles them so; the
@@ -146,23 +147,83 @@ def dot6_at(a, b, w):
 
 # ------------------------------------------------------------------ one block
 @njit(inline="always", **JIT)
+def line_motors(kind, L0, mu, off, iq, Q, b0, nw, E, X):
+    """``E = exp(-½ θ L0) = cos ½θ - sin ½θ L0`` (turn) or ``1 - ½θ L0`` (slide), Eq. 9, of the
+    lanes' ``θ = mu q[iq] + off``; ``X`` (3, W) scratch.
+
+    :func:`~motordyn.dynamics.kernels_algebra.sincos` packs over the lanes (libm for a lane
+    beyond its limit) when its argument and results are contiguous scratch of their own: read
+    from ``Q`` or written into ``E`` in the same loop, it stayed scalar.
+    """
+    x, C, Sn = X[0], X[1], X[2]
+    for w in range(nw):
+        x[w] = 0.5 * (mu * Q[b0 + w, iq] + off)
+    if kind == TURN:
+        far = 0
+        for w in range(nw):
+            C[w], Sn[w] = sincos(x[w])
+            far += 1 if abs(x[w]) > SINCOS_LIMIT else 0
+        if far:
+            for w in range(nw):
+                if abs(x[w]) > SINCOS_LIMIT:
+                    C[w], Sn[w] = np.cos(x[w]), np.sin(x[w])
+    else:
+        for w in range(nw):
+            C[w], Sn[w] = 1.0, x[w]
+    for w in range(nw):
+        E[0, w], E[7, w] = C[w], 0.0
+    for k in range(6):
+        for w in range(nw):
+            E[1 + k, w] = -Sn[w] * L0[k]
+
+
+@njit(inline="always", **JIT)
+def quaternion_motors(kind, F, k, Q, b0, nw, E, Y):
+    """``E = F T(t) R(quat) F̃`` of a floating joint (``t = q[k:k+3]``, quaternion ``q[k+3:k+7]``)
+    or a ball joint (quaternion ``q[k:k+4]``, ``T = 1``), every lane; ``Y`` (3, 8, W) scratch.
+
+    The products of :func:`~motordyn.dynamics.kernels_algebra.group_motor`, in its order (so its
+    bits), packed over the lanes: the coordinates are first copied into scratch of their own.
+    """
+    T, Rq, C = Y[0], Y[1], Y[2]
+    r0 = k if kind == BALL else k + 3
+    for w in range(nw):
+        Rq[0, w], Rq[1, w], Rq[2, w], Rq[3, w] = Q[b0 + w, r0 + 3], -Q[b0 + w, r0], -Q[b0 + w, r0 + 1], -Q[b0 + w, r0 + 2]
+        for r in range(4, 8):
+            Rq[r, w] = 0.0
+        for r in range(8):
+            T[r, w] = 0.0
+        T[0, w] = 1.0
+        if kind == FLOAT:
+            T[4, w], T[5, w], T[6, w] = -0.5 * Q[b0 + w, k], -0.5 * Q[b0 + w, k + 1], -0.5 * Q[b0 + w, k + 2]
+    for w in range(nw):
+        gp_at(T, Rq, C, w)                                 # Q(q) = T R
+    for r in range(8):
+        for w in range(nw):
+            T[r, w] = F[r]
+    for w in range(nw):
+        gp_at(T, C, Rq, w)                                 # F Q(q)
+    for r in range(8):
+        for w in range(nw):
+            T[r, w] = F[r] if r == 0 or r == 7 else -F[r]  # F̃: the bivector part flips
+    for w in range(nw):
+        gp_at(Rq, T, E, w)
+
+
+@njit(inline="always", **JIT)
 def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W):
     """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``."""
     nb = rb.parent.shape[0]
     D, E = np.empty((nb, 8, W)), np.empty((8, W))
     R, t = np.empty((3, 3, W)), np.empty((3, W))
-    e8, T, Qs = np.empty(8), np.empty(8), np.empty(8)
+    e8, T, Qs, X, Y = np.empty(8), np.empty(8), np.empty(8), np.empty((3, W)), np.empty((3, 8, W))
     for i in range(nb):
         c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
-        if kind == TURN or kind == SLIDE:                  # exp(-½ θ L0), Eq. 9
-            L0, mu, off, iq = rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i]
-            for w in range(nw):
-                th = mu * Q[b0 + w, iq] + off
-                cs, sn = (np.cos(0.5 * th), np.sin(0.5 * th)) if kind == TURN else (1.0, 0.5 * th)
-                E[0, w], E[7, w] = cs, 0.0
-                for k in range(6):
-                    E[1 + k, w] = -sn * L0[k]
-        else:                                              # group joints: one state at a time
+        if kind == TURN or kind == SLIDE:
+            line_motors(kind, rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i], Q, b0, nw, E, X)
+        elif kind == FLOAT or kind == BALL:
+            quaternion_motors(kind, rb.frames[i], rb.jq[i], Q, b0, nw, E, Y)
+        else:                                              # other joints: one state at a time
             for w in range(nw):
                 if kind == MOTOR:
                     e8[:] = Em[b0 + w, rb.motor[i]]
