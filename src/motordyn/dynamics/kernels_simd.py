@@ -147,14 +147,21 @@ def dot6_at(a, b, w):
 
 # ------------------------------------------------------------------ one block
 @njit(inline="always", **JIT)
-def line_motors(kind, L0, mu, off, iq, Q, b0, nw, E, X):
+def line_motors(kind, L0, mu, off, iq, Q, b0, nw, E, X, W):
     """``E = exp(-½ θ L0) = cos ½θ - sin ½θ L0`` (turn) or ``1 - ½θ L0`` (slide), Eq. 9, of the
-    lanes' ``θ = mu q[iq] + off``; ``X`` (3, W) scratch.
+    lanes' ``θ = mu q[iq] + off``; ``X`` (3, W) scratch (unused for one state, ``W = 1``).
 
     :func:`~motordyn.dynamics.kernels_algebra.sincos` packs over the lanes (libm for a lane
     beyond its limit) when its argument and results are contiguous scratch of their own: read
     from ``Q`` or written into ``E`` in the same loop, it stayed scalar.
     """
+    if W == 1:                                        # one state: no scratch, the same arithmetic
+        x = 0.5 * (mu * Q[b0, iq] + off)
+        cs, sn = (sincos(x) if abs(x) <= SINCOS_LIMIT else (np.cos(x), np.sin(x))) if kind == TURN else (1.0, x)
+        E[0, 0], E[7, 0] = cs, 0.0
+        for k in range(6):
+            E[1 + k, 0] = -sn * L0[k]
+        return
     x, C, Sn = X[0], X[1], X[2]
     for w in range(nw):
         x[w] = 0.5 * (mu * Q[b0 + w, iq] + off)
@@ -216,14 +223,14 @@ def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W):
     nb = rb.parent.shape[0]
     D, E = np.empty((nb, 8, W)), np.empty((8, W))
     R, t = np.empty((3, 3, W)), np.empty((3, W))
-    e8, T, Qs, X, Y = np.empty(8), np.empty(8), np.empty(8), np.empty((3, W)), np.empty((3, 8, W))
+    e8, T, Qs, Y = np.empty(8), np.empty(8), np.empty(8), np.empty((3, 8, W))
     for i in range(nb):
         c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
         if kind == TURN or kind == SLIDE:
-            line_motors(kind, rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i], Q, b0, nw, E, X)
-        elif kind == FLOAT or kind == BALL:
+            line_motors(kind, rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i], Q, b0, nw, E, Y[0, :3], W)
+        elif (kind == FLOAT or kind == BALL) and W > 1:
             quaternion_motors(kind, rb.frames[i], rb.jq[i], Q, b0, nw, E, Y)
-        else:                                              # other joints: one state at a time
+        else:                                              # other joints, or one state: state by state
             for w in range(nw):
                 if kind == MOTOR:
                     e8[:] = Em[b0 + w, rb.motor[i]]
