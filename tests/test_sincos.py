@@ -27,7 +27,7 @@ def _sincos_all(x, c, s):
 def _special_points():
     k = np.arange(-40, 41)
     return np.concatenate([k * np.pi / 4, k * np.pi / 2, k * np.pi, np.nextafter(k * np.pi / 2, np.inf),
-                           [0.0, -0.0, 1e-300, -5e-324, 1e-8, np.pi / 4 - 1e-17]])
+                           [0.0, -0.0, 1e-300, -5e-324, 1e-8, np.nextafter(np.pi / 4, 0.0)]])
 
 
 @pytest.mark.parametrize("half_width", [4.0, 1e3, 1e5, SINCOS_LIMIT])

@@ -125,8 +125,9 @@ def sincos(x):
     (Cody-Waite, ``π/2`` in four parts), then fdlibm's minimax polynomials of ``sin r`` and
     ``cos r`` (``k_sin.c``, ``k_cos.c``), swapped and signed by the quadrant ``n mod 4``.
     Measured against libm on 10⁶ uniform ``x`` in ±4 (±10⁴): within 1 (2) ulp, absolute error at
-    most 1.1e-16, and equal to libm in 87 % (83 %) of them.  Beyond the limit the reduction loses accuracy: a caller checks ``|x|`` and
-    takes libm there (:func:`motordyn.dynamics.kernels_simd.kinematics_block`).
+    most 1.1e-16, and equal to libm in 87 % (83 %) of them.  Beyond the limit the reduction loses
+    accuracy: a caller checks ``|x|`` and takes libm there
+    (:func:`motordyn.dynamics.kernels_simd.line_motors`).
     """
     n = np.floor(x * 0.636619772367581382433 + 0.5)             # x · 2/π, rounded
     r = (((x - n * _PIO2[0]) - n * _PIO2[1]) - n * _PIO2[2]) - n * _PIO2[3]
