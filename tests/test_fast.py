@@ -133,6 +133,26 @@ def test_fast_equals_reference_free_flyer(tmp_path, seed):
     assert_same(model, seed)
 
 
+@pytest.mark.parametrize("source", ["solo12", "spherical_4dof_ball", "ur5"])
+def test_mass_matrix_does_not_depend_on_the_root_joint(source):
+    """What the ``M`` kernel relies on (it takes the root's joint motor as the identity,
+    ``kernels_simd.mass_block``): ``M`` does not depend on the root joint's coordinates.  The
+    numpy reference and Pinocchio, both in the world frame, agree with it to 1e-12, and the
+    kernel's ``M`` equals theirs at both configurations."""
+    ga, pin_, fast = (motordyn.load(source, fast=False), motordyn.load(source, "pinocchio"),
+                      motordyn.load(source))
+    k = ga.model.joints[0].nq                                  # the root joint's coordinates
+    rng = np.random.default_rng(3)
+    q1, q2 = ga.random_configuration(rng, 40), ga.random_configuration(rng, 40)
+    q2[:, k:] = q1[:, k:]
+    assert np.abs(q1[:, :k] - q2[:, :k]).min(0).max() > 1e-3
+    for dyn in (ga, pin_, fast):
+        M1, M2 = dyn.mass_matrix(q1), dyn.mass_matrix(q2)
+        np.testing.assert_allclose(M2, M1, rtol=0, atol=1e-12 * np.abs(M1).max())
+    np.testing.assert_allclose(fast.mass_matrix(q2), ga.mass_matrix(q2), rtol=0,
+                               atol=1e-12 * np.abs(M1).max())
+
+
 def test_load_picks_compiled_kernels():
     assert isinstance(motordyn.load("planar_2dof"), FastGADynamics)
     assert type(motordyn.load("planar_2dof", fast=False)) is GADynamics

@@ -70,17 +70,32 @@ def test_kernels_run_a_batch_in_one_call(monkeypatch):
     assert np.array_equal(fast.inverse_dynamics(q, v, v), fast.inverse_dynamics(q, v, v, out=np.empty_like(v)))
 
 
-def test_large_mass_matrix_from_zeroed_pages():
-    """Above ``FRESH_PAGES_BYTES`` the kernel writes into ``np.zeros`` and skips its zeroing; a
-    caller's ``out`` full of NaN is zeroed by the kernel: both equal the numpy reference."""
+def test_large_mass_matrix_is_streamed(monkeypatch):
+    """Above ``STREAM_BYTES`` the kernel builds each block in scratch and streams it into the
+    output (``kernels_stream.stream_copy``).  Every entry is written: a caller's ``out`` full of
+    NaN, and 8 bytes off numpy's alignment (plain stores up to a 32-byte boundary), gets the
+    same bits as a fresh result and as chunks small enough to be written directly; both equal
+    the numpy reference."""
     talos, ref_dyn = motordyn.load("talos"), motordyn.load("talos", fast=False)
     n = talos.nv
-    B = fast_module.FRESH_PAGES_BYTES // (8 * n * n) + 17
+    B = fast_module.STREAM_BYTES // (8 * n * n) + 17            # the last block is partial
+    assert B % 16
     q, _ = states(talos, B)
+    streamed = []
+    run = fast_module.FastGADynamics._run
+
+    def spy(self, name, q, inputs, outputs, pk=None):
+        if name == "mass_matrix":
+            streamed.append(outputs[-1])
+        return run(self, name, q, inputs, outputs, pk)
+    monkeypatch.setattr(fast_module.FastGADynamics, "_run", spy)
     M = talos.mass_matrix(q)
-    out = np.full((B, n, n), np.nan)
+    out = np.full(B * n * n + 1, np.nan)[1:].reshape(B, n, n)
+    assert out.ctypes.data % 32 and out.flags.c_contiguous
     talos.mass_matrix(q, out=out)
-    assert np.array_equal(M, out)
+    direct = np.concatenate([talos.mass_matrix(q[k:k + 100]) for k in range(0, B, 100)])
+    assert streamed == [True, True] + [False] * len(range(0, B, 100))
+    assert np.array_equal(M, out) and np.array_equal(M, direct)
     ref = ref_dyn.mass_matrix(q[::97])
     np.testing.assert_allclose(M[::97], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
 

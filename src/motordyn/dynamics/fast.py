@@ -21,6 +21,7 @@ from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics import fast_one
 from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
+from motordyn.dynamics.kernels_stream import STREAM_BYTES
 from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga import GADynamics
@@ -37,10 +38,6 @@ class KernelFallbackWarning(RuntimeWarning):
     """A compiled kernel could not be compiled; the numpy reference recursion runs instead."""
 
 
-#: an array larger than this comes from fresh pages that the OS maps zeroed (glibc serves any
-#: allocation above 32 MiB by ``mmap``), so ``np.zeros`` costs no more than ``np.empty``: the mass
-#: matrix kernel then skips its own zeroing (below it, ``calloc`` would clear the memory serially)
-FRESH_PAGES_BYTES = 32 * 2 ** 20
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
@@ -205,9 +202,9 @@ class FastGADynamics(GADynamics):
     @writes_into(bounded=True)
     def _mass(self, q, out=None):
         shape = (len(q), self.nv, self.nv)
-        zeroed = out is None and 8 * math.prod(shape) > FRESH_PAGES_BYTES
-        out = np.zeros(shape) if zeroed else np.empty(shape) if out is None else out
-        return out if self._run("mass_matrix", q, (), (out, zeroed)) else self._reference(GADynamics._mass, q)
+        stream = 8 * math.prod(shape) > STREAM_BYTES     # larger than the caches: streamed out
+        out = np.empty(shape) if out is None else out
+        return out if self._run("mass_matrix", q, (), (out, stream)) else self._reference(GADynamics._mass, q)
 
     @writes_into(bounded=True)
     def _coriolis(self, q, v, out=None):

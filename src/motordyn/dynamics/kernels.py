@@ -281,7 +281,7 @@ def _drivers():
 
 #: the files every compiled driver inlines from (their digest names the cached drivers)
 SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_robot.py", "kernels_simd.py", "kernels_simd_hamilton.py",
-           "kernels_simd_solve.py")
+           "kernels_simd_solve.py", "kernels_stream.py")
 
 
 def compiled(fns, extra=(), flags=None):

@@ -8,7 +8,9 @@ instructions over states (``benchmarks/bench_batch_api.py`` greps the assembly).
 formulas are those of :mod:`motordyn.dynamics.kernels_algebra` (Eqs. 7-21 of the article).
 The joint motors are packed over the states too: of line joints with a branch-free ``sincos``
 (:func:`line_motors`), of floating and ball joints by :func:`quaternion_motors`; those of
-planar and precomputed joints are built per state (one or a few joints a robot).
+planar and precomputed joints are built per state (one or a few joints a robot).  ``M`` is
+computed with the root at the identity (:func:`mass_block`), and an ``M`` larger than the caches
+is streamed out (:mod:`motordyn.dynamics.kernels_stream`).
 Tested equal to the numpy reference to 1e-12 (``tests/test_fast.py``).
 """
 
@@ -19,6 +21,7 @@ from numba import njit, prange
 
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, group_motor, sincos
 from motordyn.dynamics.kernels_robot import robot
+from motordyn.dynamics.kernels_stream import stream_copy
 
 #: compile options of the block drivers (:mod:`motordyn.dynamics.kernels` compiles them so; the
 #: inlined functions below take the flags of the driver they are inlined into): strict IEEE
@@ -218,15 +221,24 @@ def quaternion_motors(kind, F, k, Q, b0, nw, E, Y):
 
 
 @njit(inline="always", **JIT)
-def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W):
-    """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``."""
+def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, rooted):
+    """World lines ``L`` (n_cols, 6, W), ``h`` (nb, 3, W), ``I_o`` (nb, 3, 3, W) of states ``b0 …``.
+
+    ``rooted``: the joint motor of every root (a body without a parent) is taken as the identity,
+    ``E_root = 1``: every quantity of a root's tree is then that of the world moved by
+    ``D̃_root``, one rigid motion of the whole tree (used by :func:`mass_block`).
+    """
     nb = rb.parent.shape[0]
     D, E = np.empty((nb, 8, W)), np.empty((8, W))
     R, t = np.empty((3, 3, W)), np.empty((3, W))
     e8, T, Qs, Y = np.empty(8), np.empty(8), np.empty(8), np.empty((3, 8, W))
     for i in range(nb):
         c0, kind, p = rb.cstart[i], rb.kind[i], rb.parent[i]
-        if kind == TURN or kind == SLIDE:
+        if rooted and p < 0:
+            for k in range(8):
+                for w in range(nw):
+                    E[k, w] = 1.0 if k == 0 else 0.0
+        elif kind == TURN or kind == SLIDE:
             line_motors(kind, rb.screws[c0], rb.jmu[i], rb.joff[i], rb.jq[i], Q, b0, nw, E, Y[0, :3], W)
         elif (kind == FLOAT or kind == BALL) and W > 1:
             quaternion_motors(kind, rb.frames[i], rb.jq[i], Q, b0, nw, E, Y)
@@ -239,7 +251,7 @@ def kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W):
                 for k in range(8):
                     E[k, w] = e8[k]
         Di = D[i]
-        if p < 0:
+        if p < 0 or (rooted and rb.parent[p] < 0):       # oD_i = E_i: no parent, or the root at 1
             for k in range(8):
                 for w in range(nw):
                     Di[k, w] = E[k, w]
@@ -286,7 +298,7 @@ def rnea_block(Q, Em, V, A, rb, b0, nw, out, W):
     """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
     vc, ac = np.empty((nc, W)), np.empty((nc, W))
     columns_block(V, rb, b0, nw, vc)
     columns_block(A, rb, b0, nw, ac)
@@ -341,21 +353,28 @@ def rnea_lanes(L, h, Io, vc, ac, rb, nw, t, W):
 
 
 @njit(inline="always", **JIT)
-def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed, W):
+def mass_block(Q, Em, rb, mc, b0, nw, out, stream, W):
     """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.kernels.mass_from`).
 
-    ``mc`` are the subtree masses (constant); the composite first moments and inertias
-    are summed here, per state.  ``zeroed``: ``out`` is zero already (``np.zeros``: pages
-    the kernel maps zeroed), so the entries of no pair are not written again.
+    ``M_ab = L_a · N^c L_b`` is invariant under one rigid motion of every line and inertia of a
+    tree, and the root's joint motion is one (every line of the root moves with it); a pair
+    lies in one tree: the kinematics is that of every root at the identity (``rooted``,
+    :func:`kinematics_block`; ``docs/theory.md``, "M in the root's frame").  ``mc`` are the subtree masses (constant); the composite first
+    moments and inertias are summed here, per state.  ``stream``: the block's matrices are built
+    in scratch of their own and streamed out (:func:`~motordyn.dynamics.kernels_stream.stream_copy`,
+    an output larger than the caches); else written into ``out``, zeroed first.
     """
-    nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
+    nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, True)
     composite_block(rb, nw, h, Io)                    # composite inertias N^c, in place
     F, x = np.empty((6, W)), np.empty(W)
-    if not zeroed:
+    if stream:
+        M, o = np.zeros((W, n, n)), 0                 # the block's matrices, in the cache
+    else:
+        M, o = out, b0
         for w in range(nw):
-            out[b0 + w] = 0.0
+            M[o + w] = 0.0
     for b in range(nc):
         j, Lb = rb.cbody[b], L[b]
         hj, Ioj, m, gb, kb = h[j], Io[j], mc[j], rb.gm[b], rb.gi[b]
@@ -369,21 +388,22 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, zeroed, W):
                     x[w] = g * dot6_at(La, F, w)
                 if rb.ident:                          # one pair per entry: a store, not a sum
                     for w in range(nw):
-                        out[b0 + w, ka, kb] = x[w]    # the upper triangle (ka ≤ kb), mirrored below
+                        M[o + w, ka, kb] = x[w]       # the upper triangle (ka ≤ kb), mirrored below
                     continue
                 for w in range(nw):
-                    out[b0 + w, ka, kb] += x[w]
+                    M[o + w, ka, kb] += x[w]
                 if a != b:
                     for w in range(nw):
-                        out[b0 + w, kb, ka] += x[w]
+                        M[o + w, kb, ka] += x[w]
             i = rb.parent[i]
     if rb.ident:
-        n = out.shape[1]
         for w in range(nw):
-            Mw = out[b0 + w]
+            Mw = M[o + w]
             for r in range(1, n):
                 for c in range(r):
                     Mw[r, c] = Mw[c, r]
+    if stream:
+        stream_copy(out, b0 * n * n, M, nw * n * n)
 
 
 @njit(inline="always", **JIT)
@@ -410,7 +430,7 @@ def coriolis_block(Q, Em, V, rb, mc, b0, nw, out, W):
     """
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
     vc, s = np.empty((nc, W)), np.empty((nb, 6, W))
     columns_block(V, rb, b0, nw, vc)
     twists_block(L, vc, rb, nw, s)
@@ -504,12 +524,12 @@ def _drivers():
             b0 = k * WIDTH
             rnea_block(Q, Em, V, A, rb, b0, min(WIDTH, B - b0), out, WIDTH)
 
-    def mass_matrix(Q, Em, pk, out, zeroed):
+    def mass_matrix(Q, Em, pk, out, stream):
         rb = robot(pk)
         B, mc = Q.shape[0], subtree_masses(rb)
         for k in prange((B + WIDTH - 1) // WIDTH):
             b0 = k * WIDTH
-            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, zeroed, WIDTH)
+            mass_block(Q, Em, rb, mc, b0, min(WIDTH, B - b0), out, stream, WIDTH)
 
     def coriolis(Q, Em, V, pk, out):
         rb = robot(pk)
@@ -521,9 +541,9 @@ def _drivers():
     def rnea_one(Q, Em, V, A, pk, out):
         rnea_block(Q, Em, V, A, robot(pk), 0, 1, out, 1)
 
-    def mass_matrix_one(Q, Em, pk, out, zeroed):
+    def mass_matrix_one(Q, Em, pk, out, stream):
         rb = robot(pk)
-        mass_block(Q, Em, rb, subtree_masses(rb), 0, 1, out, zeroed, 1)
+        mass_block(Q, Em, rb, subtree_masses(rb), 0, 1, out, False, 1)
 
     def coriolis_one(Q, Em, V, pk, out):
         rb = robot(pk)

@@ -36,7 +36,7 @@ def hamilton_block(Q, Em, P, rb, mc, b0, nw, given, dq, pd, qd, diag, W):
     (from the ABA, :mod:`motordyn.dynamics.kernels_aba`), and neither ``qd`` nor ``diag`` is written."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], qd.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
     hb, Iob = h.copy(), Io.copy()                     # the bodies' own; h, Io become composite
     if given:
         composite_block(rb, nw, h, Io)

@@ -137,7 +137,7 @@ def forward_block(Q, Em, V, Tau, rb, mc, b0, nw, out, diag, W):
     """``q̈ = M⁻¹ (τ - τ(q, v, 0))`` of states ``b0 …`` (Eq. 120), one kinematics pass."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
     vc, ac = np.empty((nc, W)), np.zeros((nc, W))
     columns_block(V, rb, b0, nw, vc)
     t = np.empty((n, W))
@@ -155,7 +155,7 @@ def mass_solve_block(Q, Em, Bv, rb, mc, b0, nw, out, diag, W):
     """``x = M⁻¹ b`` of states ``b0 …`` (Eq. 41 with ``b = p``)."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
-    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W)
+    kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
     t = np.empty((n, W))
     for k in range(n):
         for w in range(nw):
