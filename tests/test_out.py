@@ -75,7 +75,8 @@ def test_large_mass_matrix_is_streamed(monkeypatch):
     output (``kernels_stream.stream_copy``).  Every entry is written: a caller's ``out`` full of
     NaN, and 8 bytes off numpy's alignment (plain stores up to a 32-byte boundary), gets the
     same bits as a fresh result and as chunks small enough to be written directly; both equal
-    the numpy reference."""
+    the numpy reference.  A new result above ``FRESH_PAGES_BYTES`` is written directly, a
+    caller's ``out`` of that size streamed: the same bits."""
     talos, ref_dyn = motordyn.load("talos"), motordyn.load("talos", fast=False)
     n = talos.nv
     B = fast_module.STREAM_BYTES // (8 * n * n) + 17            # the last block is partial
@@ -98,6 +99,13 @@ def test_large_mass_matrix_is_streamed(monkeypatch):
     assert np.array_equal(M, out) and np.array_equal(M, direct)
     ref = ref_dyn.mass_matrix(q[::97])
     np.testing.assert_allclose(M[::97], ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    B = fast_module.FRESH_PAGES_BYTES // (8 * n * n) + 1    # a new result from fresh pages: direct
+    q, _ = states(talos, B)
+    streamed.clear()
+    M = talos.mass_matrix(q)
+    out = np.full_like(M, np.nan)
+    talos.mass_matrix(q, out=out)
+    assert streamed == [False, True] and np.array_equal(M, out)
 
 
 @pytest.mark.parametrize("bad, why", [

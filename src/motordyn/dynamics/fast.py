@@ -39,6 +39,13 @@ class KernelFallbackWarning(RuntimeWarning):
 
 
 
+#: a new array larger than this comes from fresh pages (glibc serves any allocation above 32 MiB
+#: by ``mmap``), which the OS zeroes at the first store to each; streamed stores save nothing there
+#: and the copy through scratch costs more (talos ``M``, 115 MB, 1 thread: 5.7 µs a state streamed,
+#: 4.1 written directly), so a new result above it is written directly.  A caller's ``out`` is
+#: memory already in use: streamed (2.4 against 3.0 µs a state)
+FRESH_PAGES_BYTES = 32 * 2 ** 20
+
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}
 #: driver → its compiled entry point, once it has run in this process (compiled or loaded
@@ -202,7 +209,8 @@ class FastGADynamics(GADynamics):
     @writes_into(bounded=True)
     def _mass(self, q, out=None):
         shape = (len(q), self.nv, self.nv)
-        stream = 8 * math.prod(shape) > STREAM_BYTES     # larger than the caches: streamed out
+        nbytes = 8 * math.prod(shape)                    # larger than the caches: streamed out,
+        stream = nbytes > STREAM_BYTES and (out is not None or nbytes <= FRESH_PAGES_BYTES)
         out = np.empty(shape) if out is None else out
         return out if self._run("mass_matrix", q, (), (out, stream)) else self._reference(GADynamics._mass, q)
 
