@@ -38,7 +38,6 @@ class KernelFallbackWarning(RuntimeWarning):
     """A compiled kernel could not be compiled; the numpy reference recursion runs instead."""
 
 
-
 #: a new array larger than this comes from fresh pages (glibc serves any allocation above 32 MiB
 #: by ``mmap``), which the OS zeroes at the first store to each; streamed stores save nothing there
 #: and the copy through scratch costs more (talos ``M``, 115 MB, 1 thread: 5.7 µs a state streamed,
@@ -209,7 +208,7 @@ class FastGADynamics(GADynamics):
     @writes_into(bounded=True)
     def _mass(self, q, out=None):
         shape = (len(q), self.nv, self.nv)
-        nbytes = 8 * math.prod(shape)                    # larger than the caches: streamed out,
+        nbytes = 8 * math.prod(shape)                    # above the caches: streamed, unless new
         stream = nbytes > STREAM_BYTES and (out is not None or nbytes <= FRESH_PAGES_BYTES)
         out = np.empty(shape) if out is None else out
         return out if self._run("mass_matrix", q, (), (out, stream)) else self._reference(GADynamics._mass, q)

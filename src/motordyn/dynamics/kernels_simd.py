@@ -359,8 +359,9 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, stream, W):
     ``M_ab = L_a · N^c L_b`` is invariant under one rigid motion of every line and inertia of a
     tree, and the root's joint motion is one (every line of the root moves with it); a pair
     lies in one tree: the kinematics is that of every root at the identity (``rooted``,
-    :func:`kinematics_block`; ``docs/theory.md``, "M in the root's frame").  ``mc`` are the subtree masses (constant); the composite first
-    moments and inertias are summed here, per state.  ``stream``: the block's matrices are built
+    :func:`kinematics_block`; ``docs/theory.md``, "M in the root's frame").  ``mc`` are the
+    subtree masses (constant); the composite first moments and inertias are summed here, per
+    state.  ``stream``: the block's matrices are built
     in scratch of their own and streamed out (:func:`~motordyn.dynamics.kernels_stream.stream_copy`,
     an output larger than the caches); else written into ``out``, zeroed first.
     """
