@@ -22,9 +22,11 @@ __all__ = ["RobotModel"]
 class RobotModel:
     """A kinematic tree at its home configuration, world frame.
 
-    Bodies are numbered depth-first from the root (children in document order), so
-    ``parent[i] < i``; body ``i`` is the child link of moving joint ``i`` together with every
-    link fixed to it.
+    Bodies are numbered depth-first from the root, so ``parent[i] < i``; body ``i`` is the
+    child link of moving joint ``i`` together with every link fixed to it.  A URDF's bodies
+    are in Pinocchio's order: a link's child joints, fixed or moving, are visited sorted by
+    joint name (byte order, as urdfdom's ``std::map``), each subtree before the next sibling
+    (``docs/conventions.md``, §7).
 
     Attributes
     ----------

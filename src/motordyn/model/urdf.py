@@ -208,10 +208,20 @@ def _resolve_mimic(rd, joints):
 
 
 def _build(rd, name, links, joints, root, gravity, floating_base, strict, independent):
-    """Depth-first walk from the root: world home frames, joints and merged inertias."""
+    """Depth-first walk from the root: world home frames, joints and merged inertias.
+
+    The joint order is urdfdom's, hence Pinocchio's: urdfdom keeps a robot's joints in a
+    ``std::map`` keyed by name, so each link's child joints (fixed ones included) come
+    sorted by name, compared byte by byte (UTF-8: code-point order, ``"B" < "_u" < "b" <
+    "j10" < "j2"``); the walk visits a child's whole subtree before the next sibling, and a
+    fixed joint's subtree in its own place among its siblings.  The document order plays no
+    part.
+    """
     children = {}
     for k, j in enumerate(joints):
         children.setdefault(j["parent"], []).append(k)
+    for ks in children.values():      # urdfdom's order: a link's child joints sorted by name
+        ks.sort(key=lambda k: joints[k]["name"].encode("utf-8"))
     body_N, rows, inertias = [], [], []
     stack = [(root, np.eye(4), None, -1)]
     if floating_base:
