@@ -1,9 +1,12 @@
 """Pinocchio backend: the same interface, from Pinocchio's own reading of the same file.
 
 Pinocchio's Motion and Force are linear-first and its continuous and planar joints store
-``(cos θ, sin θ)``; this module converts both, and orders joints as motordyn's reader does
-(``joint_names``), so that scripts can swap backends freely.  A floating base is
-Pinocchio's ``JointModelFreeFlyer`` with its own layout (translation, quaternion
+``(cos θ, sin θ)``; this module converts both, so that scripts can swap backends freely.
+The joints keep Pinocchio's order, which is motordyn's reader's order for a URDF (a link's
+child joints sorted by name, depth first: ``docs/conventions.md``, §7) and the builder's for
+a robot built in code; an order given as ``joint_names`` or ``body_names`` is checked against
+it, never permuted (:mod:`motordyn.model.joint_order` converts to another order).  A floating
+base is Pinocchio's ``JointModelFreeFlyer`` with its own layout (translation, quaternion
 ``(x, y, z, w)``; linear then angular velocity in the base frame), passed unchanged.
 
 Mimic joints are computed on the independent-joint model, reduced by the constant
@@ -67,13 +70,20 @@ class PinocchioDynamics(Dynamics):
     model : pinocchio.Model
         An independent-joint model (no ``JointModelMimic``).
     joint_names : sequence of str, optional
-        Order of the joints with coordinates (default: Pinocchio's order, minus mimic joints).
+        The joints with coordinates as the caller orders them (motordyn's reading): must be
+        Pinocchio's order minus the mimic joints, which is also the default.
     mimic : dict of str → Mimic, optional
         Joints that follow another (:class:`~motordyn.model.joints.Mimic`, leader resolved to a
         joint with coordinates).
     body_names : sequence of str, optional
-        Order of the bodies (default: ``joint_names`` then the mimic joints, in Pinocchio's order).
+        The bodies as the caller orders them: must be Pinocchio's order (the default).
     source : str
+
+    Raises
+    ------
+    ValueError
+        ``joint_names`` or ``body_names`` names other joints than Pinocchio's model, or lists
+        them in another order (the message names the first joint out of place).
     """
 
     backend = "pinocchio"
@@ -84,13 +94,20 @@ class PinocchioDynamics(Dynamics):
         self._local = threading.local()
         mimic = dict(mimic or {})
         names = list(model.names)[1:]
-        if joint_names is None:
-            joint_names = [nm for nm in names if nm not in mimic]
-        if body_names is None:
-            body_names = list(joint_names) + [nm for nm in names if nm in mimic]
+        own = [nm for nm in names if nm not in mimic]
+        joint_names = own if joint_names is None else list(joint_names)
+        body_names = names if body_names is None else list(body_names)
         missing = set(body_names) ^ set(names)
         if missing:
-            raise ValueError(f"{source}: joint names differ from Pinocchio's: {sorted(missing)}")
+            raise ValueError(f"{source}: body_names: joint names differ from Pinocchio's: {sorted(missing)}")
+        for arg, given, ref in (("joint_names", joint_names, own), ("body_names", body_names, names)):
+            if given != ref:
+                k = next((k for k, (a, b) in enumerate(zip(given, ref)) if a != b), min(len(given), len(ref)))
+                raise ValueError(
+                    f"{source}: {arg}: not in Pinocchio's order (at position {k}: "
+                    f"{given[k] if k < len(given) else 'end'!r}, Pinocchio has "
+                    f"{ref[k] if k < len(ref) else 'end'!r}); the backend keeps Pinocchio's order "
+                    "(motordyn.model.joint_order.reorder_q and reorder_v convert to another)")
         jid = {nm: model.getJointId(nm) for nm in names}
         joints, layout, iq, iv = [], {}, 0, 0
         for nm in joint_names:
@@ -144,7 +161,11 @@ class PinocchioDynamics(Dynamics):
         return d
 
     def _build_maps(self, jid, layout, mimic):
-        """Our ``q`` → Pinocchio's (an affine gather, then cos/sin), our ``v`` → ``G v``."""
+        """Our ``q`` → Pinocchio's (an affine gather, then cos/sin), our ``v`` → ``G v``.
+
+        The joints are in the same order on both sides; the gather inserts a mimic joint's
+        coordinate and expands a continuous or planar angle into ``(cos θ, sin θ)``.
+        """
         m = self.model
         src, mu, off = np.zeros(m.nq, int), np.ones(m.nq), np.zeros(m.nq)
         trig = np.zeros(m.nq, int)                     # 0 copy, 1 cos, 2 sin
@@ -186,7 +207,8 @@ class PinocchioDynamics(Dynamics):
 
     # ------------------------------------------------------------ conversions
     def _qs(self, q):
-        """Batch of our configurations (B, nq) → Pinocchio's (B, model.nq)."""
+        """Batch of our configurations (B, nq) → Pinocchio's (B, model.nq): the identity
+        unless a joint is continuous or planar (``(cos θ, sin θ)``) or a mimic joint (inserted)."""
         if self._identity:
             return q
         z = q.take(self._src, axis=1)
@@ -197,7 +219,7 @@ class PinocchioDynamics(Dynamics):
         return z
 
     def _vs(self, v):
-        """Our velocities (B, nv) → Pinocchio's ``G v`` (B, model.nv)."""
+        """Our velocities (B, nv) → Pinocchio's ``G v`` (B, model.nv): the identity without mimic joints."""
         return v if self._vid else v @ self.G.T
 
     def _back(self, x):
