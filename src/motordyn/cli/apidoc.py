@@ -18,6 +18,7 @@ __all__ = ["MODULES", "public_objects", "missing_docstrings", "render"]
 MODULES = ("motordyn",
            "motordyn.algebra", "motordyn.algebra.screws",
            "motordyn.model.joints", "motordyn.model.robot_model", "motordyn.model.configuration",
+           "motordyn.model.joint_order",
            "motordyn.model.urdf", "motordyn.model.builder", "motordyn.model.robots", "motordyn.model.random_urdf",
            "motordyn.dynamics", "motordyn.dynamics.registry", "motordyn.dynamics.batch", "motordyn.dynamics.solve",
            "motordyn.dynamics.inputs", "motordyn.dynamics.conformance", "motordyn.dynamics.ga",
