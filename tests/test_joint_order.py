@@ -110,7 +110,7 @@ def test_the_rule_on_a_crafted_tree(tmp_path):
 
 
 def test_every_tree_robot_is_tested():
-    assert len(TREES) >= 40 and {"go1", "talos", "baxter", "tiago", "solo12", "anymal", "romeo"} <= set(TREES)
+    assert len(TREES) == 45 and {"go1", "talos", "baxter", "tiago", "solo12", "anymal", "romeo"} <= set(TREES)
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
@@ -139,6 +139,21 @@ def test_q_v_tau_pass_unchanged_to_pinocchio(name):
     assert _close(dyn.inverse_dynamics(q, v, a), tau)
     assert _close(dyn.gravity(q), g)
     assert _close(dyn.mass_matrix(q), M)
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_go1_centre_of_mass_the_issue_symptom():
+    """Issue #26: go1's ``q`` fed to ``pin.centerOfMass`` gave a wrong CoM with no error (FR was first)."""
+    dyn = motordyn.load("go1", fast=False)
+    pm = _pinocchio("go1")
+    assert dyn.joint_names[1:4] == ("FL_hip_joint", "FL_thigh_joint", "FL_calf_joint")
+    assert np.isclose(pm.inertias[0].mass, 0)                 # nothing on the universe: the CoM is the bodies'
+    for seed in range(3):
+        q = dyn.random_configuration(seed=seed)
+        m = dyn.body_masses()
+        com = m @ dyn.body_coms(q) / m.sum()
+        ref = pin.centerOfMass(pm, pm.createData(), q)
+        assert np.abs(com - ref).max() <= RTOL * np.abs(ref).max()
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
