@@ -36,6 +36,7 @@ declared raises :class:`NotProvidedError`.  ``docs/backends.md`` walks through a
 from __future__ import annotations
 
 import abc
+import copyreg
 
 import numpy as np
 
@@ -54,6 +55,26 @@ CAPABILITIES = frozenset({"coriolis", "body_terms", "placements", "energies", "d
 
 class NotProvidedError(NotImplementedError):
     """The backend does not provide this term (it did not declare the capability)."""
+
+
+def rebuild(cls, args, kwargs):
+    """A :class:`Dynamics` rebuilt from its class and constructor arguments (what it unpickles by).
+
+    Module-level, so that a pickle names it by reference; :meth:`Dynamics.__reduce__` gives the
+    arguments.
+
+    Parameters
+    ----------
+    cls : type
+        The :class:`Dynamics` subclass.
+    args : tuple
+    kwargs : dict
+
+    Returns
+    -------
+    Dynamics
+    """
+    return cls(*args, **kwargs)
 
 
 class Dynamics(PublicInterface, abc.ABC):
@@ -107,6 +128,29 @@ class Dynamics(PublicInterface, abc.ABC):
 
     def __repr__(self):
         return f"<{type(self).__name__} {self.source!r}: nq={self.nq}, nv={self.nv}>"
+
+    # ---------------------------------------------------------------- pickling and copying
+    def __reduce__(self):
+        """Pickle (and ``copy.copy``, ``copy.deepcopy``) as the recipe that rebuilds this object.
+
+        A backend whose :meth:`_rebuild_args` gives its constructor's arguments (its immutable,
+        picklable model, never its per-thread scratch) pickles as ``rebuild(cls, args, kwargs)``:
+        unpickling calls the constructor again, which makes fresh scratch and, on the compiled
+        GA backend, finds the compiled kernels again.  A backend without :meth:`_rebuild_args`
+        pickles its ``__dict__``, as Python does by default.
+        """
+        recipe = self._rebuild_args()
+        if recipe is None:
+            return copyreg.__newobj__, (type(self),), dict(self.__dict__)
+        args, kwargs = recipe
+        return rebuild, (type(self), tuple(args), dict(kwargs))
+
+    def _rebuild_args(self):
+        """``(args, kwargs)`` that rebuild this object by ``type(self)(*args, **kwargs)``, or ``None``.
+
+        Every built-in backend gives them; the default ``None`` pickles the ``__dict__``.
+        """
+        return None
 
     def with_mass_scale(self, scale):
         """The same robot with every body's mass and inertia multiplied by ``scale``.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from functools import cached_property
 
 import numpy as np
 
@@ -19,6 +20,7 @@ from motordyn import algebra as ga
 from motordyn.dynamics import kernels as K
 from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics import fast_one
+from motordyn.dynamics.fast_one import KernelFallbackWarning
 from motordyn.dynamics import kernels_derivatives as KD
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.kernels_stream import STREAM_BYTES
@@ -32,10 +34,6 @@ __all__ = ["FastGADynamics", "KernelFallbackWarning"]
 #: batches at least this large use the prange-parallel drivers (on 2 cores, from 64 states
 #: they take about half the serial time; smaller batches gain little: benchmarks/README.md)
 PARALLEL_BATCH = 64
-
-
-class KernelFallbackWarning(RuntimeWarning):
-    """A compiled kernel could not be compiled; the numpy reference recursion runs instead."""
 
 
 #: a new array larger than this comes from fresh pages (glibc serves any allocation above 32 MiB
@@ -140,7 +138,27 @@ class FastGADynamics(GADynamics):
         self._pk = K.pack(self._rb)                    # what the drivers take
         self._pk_free = K.pack(self._rb._replace(Gr=np.zeros(6)))   # the same robot without gravity
         self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
-        fast_one.install(self)                         # the lean one-state calls of τ, M and q̈
+
+    # ------------------------------------------------------------ the lean one-state calls (fast_one.py)
+    # Each hook of PublicInterface is computed at its first use and kept in the instance's __dict__
+    # (a cached_property): later calls find it there, as fast as an attribute.  Nothing of it is
+    # pickled: an unpickled or copied FastGADynamics is rebuilt from its model (Dynamics.__reduce__).
+    @cached_property
+    def _pk_one(self):
+        """The packed robot of the one-state drivers (:mod:`~motordyn.dynamics.kernels_one`)."""
+        return fast_one.packed_one(self)
+
+    @cached_property
+    def _one_rnea(self):
+        return fast_one.lean_call(self, "_one_rnea")
+
+    @cached_property
+    def _one_mass(self):
+        return fast_one.lean_call(self, "_one_mass")
+
+    @cached_property
+    def _one_forward(self):
+        return fast_one.lean_call(self, "_one_forward")
 
     # ------------------------------------------------------------ calling the kernels
     def _motors(self, q):

@@ -29,7 +29,18 @@ import numpy as np
 
 from motordyn.dynamics import inputs, solve
 
-__all__ = ["install"]
+__all__ = ["lean_call", "KernelFallbackWarning", "HOOKS"]
+
+
+class KernelFallbackWarning(RuntimeWarning):
+    """A compiled kernel could not be compiled; the numpy reference recursion runs instead.
+
+    (Re-exported by :mod:`motordyn.dynamics.fast`, whose kernels raise it too.)
+    """
+
+
+#: hook attribute of :class:`motordyn.dynamics._interface.PublicInterface` → the term of its lean call
+HOOKS = {"_one_rnea": "rnea", "_one_mass": "mass", "_one_forward": "forward"}
 
 #: driver name → its compiled entry point for the canonical types, or ``None`` where it failed
 #: to compile (the general path serves); set at the first call of a process
@@ -44,7 +55,6 @@ def _prime(name, args):
     with _LOCK:
         if name not in _ENTRY:
             from motordyn.dynamics import kernels_one
-            from motordyn.dynamics.fast import KernelFallbackWarning
             kernel = kernels_one.SERIAL[name]
             try:
                 kernel(*args)
@@ -53,32 +63,56 @@ def _prime(name, args):
                 _ENTRY[name] = None
                 warnings.warn(f"motordyn's one-state kernel {name!r} failed to compile ({e!r}); one-state "
                               "calls take the general path (same results, slower)",
-                              KernelFallbackWarning, stacklevel=5)
+                              KernelFallbackWarning, stacklevel=6)
         return _ENTRY[name]
 
 
-def install(dyn):
-    """Give ``dyn``, a :class:`~motordyn.dynamics.fast.FastGADynamics`, its lean one-state calls.
-
-    Sets ``dyn._one_rnea(q, v, a)``, ``dyn._one_mass(q)`` and ``dyn._one_forward(q, v, tau)``
-    (the hooks of :class:`motordyn.dynamics._interface.PublicInterface`), each returning the
-    result or ``None`` (then the general path decides).  The first call primes the driver and
-    puts the lean call itself in its place.  Nothing is set where the kernels do not make every
-    joint motor themselves, nor ``_one_forward`` where forward dynamics takes the ABA.
+def packed_one(dyn):
+    """The packed robot of the one-state drivers (:func:`motordyn.dynamics.kernels_one.packed_one`) of ``dyn``.
 
     Parameters
     ----------
     dyn : FastGADynamics
+
+    Returns
+    -------
+    tuple
     """
     from motordyn.dynamics import kernels_one
+
+    return kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], dyn._subtree_sum(dyn.model.mass[None])[0])
+
+
+def lean_call(dyn, hook):
+    """The lean one-state call of ``dyn`` for ``hook`` (a key of :data:`HOOKS`), its driver primed.
+
+    :class:`~motordyn.dynamics.fast.FastGADynamics` computes each of its hooks ``_one_rnea(q, v, a)``,
+    ``_one_mass(q)`` and ``_one_forward(q, v, tau)`` (of :class:`motordyn.dynamics._interface.PublicInterface`)
+    by this function at its first use, and keeps it.  Each lean call returns the result or ``None``
+    (then the general path decides).  The first call of a process primes the driver
+    (:func:`_prime`: compiled, or loaded from the cache).  Where the kernels do not make every
+    joint motor themselves, where the driver does not compile, and for ``_one_forward`` where forward
+    dynamics takes the ABA, the call always returns ``None``.
+
+    Parameters
+    ----------
+    dyn : FastGADynamics
+    hook : str
+
+    Returns
+    -------
+    callable
+    """
     from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
 
-    if dyn._numpy_motors:
-        return
+    if hook not in HOOKS:
+        raise ValueError(f"hook: expected one of {sorted(HOOKS)}, got {hook!r}")
+    if dyn._numpy_motors or (hook == "_one_forward" and aba_applies(dyn, ABA_MIN_DOF_COMPILED)):
+        return _none
     nd, empty, f64 = np.ndarray, np.empty, np.dtype(np.float64)
     nv, sq, sv, smm = dyn.nv, (dyn.nq,), (dyn.nv,), (dyn.nv, dyn.nv)
     sq1, sv1 = (1, dyn.nq), (1, dyn.nv)
-    pk = kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], dyn._subtree_sum(dyn.model.mass[None])[0])
+    pk = dyn._pk_one
     tol = inputs.QUATERNION_TOLERANCE                  # (the priming calls' value; calls read it anew)
     zq, zv = np.zeros(sq), np.zeros(sv)
 
@@ -120,27 +154,14 @@ def install(dyn):
             return out if total - total == 0.0 else None
         return mass
 
-    calls = {"_one_rnea": (lambda entry: state(entry, False), "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
-             "_one_mass": (mass, "mass_state_one", (zq, pk, tol, empty(smm))),
-             "_one_forward": (lambda entry: state(entry, True), "forward_state_one",
-                              (zq, zv, zv, pk, tol, solve.MAX_CONDITION, empty(sv)))}
-    if aba_applies(dyn, ABA_MIN_DOF_COMPILED):
-        del calls["_one_forward"]
-    for attr, (f, name, args) in calls.items():
-        setattr(dyn, attr, _primer(dyn, attr, f, name, args))
+    make, name, args = {
+        "_one_rnea": (lambda entry: state(entry, False), "rnea_state_one", (zq, zv, zv, pk, tol, empty(sv))),
+        "_one_mass": (mass, "mass_state_one", (zq, pk, tol, empty(smm))),
+        "_one_forward": (lambda entry: state(entry, True), "forward_state_one",
+                         (zq, zv, zv, pk, tol, solve.MAX_CONDITION, empty(sv)))}[hook]
+    entry = _prime(name, args)
+    return _none if entry is None else make(entry)
 
 
 def _none(*xs):
     return None
-
-
-def _primer(dyn, attr, make, name, args):
-    """The first call of ``dyn.<attr>``: prime the driver (:func:`_prime`), put the lean call
-    ``make(entry point)`` (or, where it failed to compile, a call that always defers to the
-    general path) in its place, and call that."""
-    def first(*xs):
-        entry = _prime(name, args)
-        f = _none if entry is None else make(entry)
-        setattr(dyn, attr, f)
-        return f(*xs)
-    return first

@@ -100,6 +100,10 @@ class GADynamics(GADerivatives, Dynamics):
         # bodies × columns: which columns move each body relative to its parent
         self._own = (self.col[None, :] == np.arange(model.n_bodies)[:, None]).astype(float)
 
+    def _rebuild_args(self):
+        """Pickled as its :class:`~motordyn.model.robot_model.RobotModel` (plain, immutable data)."""
+        return (self.model,), {}
+
     def _scaled(self, scale):
         return type(self)(replace(self.model, mass=self.model.mass * scale,
                                   inertia_com=self.model.inertia_com * scale))

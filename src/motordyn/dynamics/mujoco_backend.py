@@ -122,8 +122,8 @@ class MujocoDynamics(Dynamics):
 
     def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source="", clamped=()):
         _require()
-        self.model, self.clamped, self._local = model, tuple(clamped), threading.local()
-        mimic = dict(mimic or {})
+        self.model, self.clamped, self._local = model, tuple(clamped), threading.local()   # (MjData, not pickled)
+        mimic = self._mimic_map = dict(mimic or {})
         names = [model.joint(j).name for j in range(model.njnt)]
         bodies = [int(model.jnt_bodyid[j]) for j in range(model.njnt)]
         if len(set(bodies)) != len(bodies):
@@ -211,6 +211,11 @@ class MujocoDynamics(Dynamics):
                 G[d, iv] = k
         self._src, self._mu, self._off, self.G = src, mu, off, G
         self._weld = np.array(m.body_weldid)
+
+    def _rebuild_args(self):
+        """Pickled as its ``MjModel`` (MuJoCo pickles it) and the joint order and coupling."""
+        return (self.model, self.joint_names), dict(mimic=self._mimic_map, body_names=self.body_names,
+                                                     source=self.source, clamped=self.clamped)
 
     def _scaled(self, scale):
         other = object.__new__(type(self))

@@ -81,8 +81,8 @@ class PinocchioDynamics(Dynamics):
 
     def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source=""):
         self.model = model
-        self._local = threading.local()
-        mimic = dict(mimic or {})
+        self._local = threading.local()                # this thread's pin.Data (``data``), never pickled
+        mimic = self._mimic_map = dict(mimic or {})
         names = list(model.names)[1:]
         if joint_names is None:
             joint_names = [nm for nm in names if nm not in mimic]
@@ -174,6 +174,11 @@ class PinocchioDynamics(Dynamics):
         self.G = G
         self._vid = np.array_equal(G, np.eye(m.nv)) and m.nv == self.nv
         self._lower = np.tril_indices(m.nv, -1)
+
+    def _rebuild_args(self):
+        """Pickled as its ``pin.Model`` (Pinocchio pickles it) and the joint order and coupling."""
+        return (self.model, self.joint_names), dict(mimic=self._mimic_map, body_names=self.body_names,
+                                                     source=self.source)
 
     def _scaled(self, scale):
         other = object.__new__(type(self))

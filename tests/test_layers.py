@@ -1,0 +1,181 @@
+"""Import hygiene: no import cycle between motordyn's modules, and no import from a lower layer to a higher one.
+
+Every module under ``src/motordyn`` is parsed with :mod:`ast` (nothing is imported); every import
+of a motordyn module counts, at the top of a module or deferred inside a function.  Layers, low
+to high: algebra < model < dynamics < control < analysis < cli, with the application layer
+(bench, sweep, ``cli.reproduce``, ``cli.apidoc``) above everything.  A module may import its own
+layer and the layers below it; ``motordyn/__init__.py`` and the CLI may import anything in the
+core.  Run as a script (``python tests/test_layers.py``) to print the problems found.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+#: module prefix → layer (the longest matching prefix wins); higher numbers are higher layers
+LAYERS = {
+    "motordyn.algebra": 0,
+    "motordyn.model": 1,
+    "motordyn.dynamics": 2,
+    "motordyn.control": 3,
+    "motordyn.analysis": 4,
+    "motordyn.cli": 5,
+    "motordyn": 5,                          # the package's own __init__: the public entry point
+    # the application layer, above everything; the core never imports it
+    "motordyn.bench": 6,
+    "motordyn.sweep": 6,
+    "motordyn.cli.reproduce": 6,
+    "motordyn.cli.apidoc": 6,
+}
+
+#: known upward imports, each (importer, imported) with the reason it is still allowed
+ALLOWED_UPWARD = {
+    # control → analysis: the experiments' metrics; another issue moves analysis.metrics down,
+    # until then this one edge stays (issue #24, goal 5)
+    ("motordyn.control._experiment", "motordyn.analysis.metrics"),
+}
+
+
+def _module_name(path):
+    rel = path.relative_to(SRC).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def modules():
+    """``{module name: path}`` of every module under ``src/motordyn``."""
+    return {_module_name(p): p for p in sorted((SRC / "motordyn").rglob("*.py"))}
+
+
+def _resolve(name, known):
+    """The motordyn module ``name`` names: itself, or the package holding it (``pkg.attr``)."""
+    while name and name not in known:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def imports(mods=None):
+    """``{importer: {imported: first line}}``: every import of a motordyn module, deferred ones too.
+
+    ``from motordyn.x import y`` counts as an import of ``motordyn.x.y`` where that is a module,
+    else of ``motordyn.x``; a relative import is resolved against the importer's package.
+    """
+    mods = modules() if mods is None else mods
+    out = {}
+    for name, path in mods.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        edges = out.setdefault(name, {})
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = package.split(".")
+                    up = up[:len(up) - node.level + 1]
+                    base = ".".join(up + ([base] if base else []))
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names]
+            for t in targets:
+                if t == "motordyn" or t.startswith("motordyn."):
+                    t = _resolve(t, mods)
+                    if t is not None and t != name:
+                        edges.setdefault(t, node.lineno)
+    return out
+
+
+def layer(module):
+    """The layer of ``module`` (:data:`LAYERS`, longest prefix)."""
+    best = max((p for p in LAYERS if module == p or module.startswith(p + ".")), key=len)
+    return LAYERS[best]
+
+
+def upward(graph=None):
+    """``[(importer, imported, line)]``: imports of a higher layer, the allowed ones left out."""
+    graph = imports() if graph is None else graph
+    return sorted((a, b, ln) for a, targets in graph.items() for b, ln in targets.items()
+                  if layer(b) > layer(a) and (a, b) not in ALLOWED_UPWARD)
+
+
+def cycles(graph=None):
+    """The import cycles: strongly connected components of more than one module (Tarjan), sorted."""
+    graph = imports() if graph is None else graph
+    index, low, stack, on, comps = {}, {}, [], set(), []
+
+    def visit(v):                                  # recursion depth ≤ the number of modules (~130)
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                comps.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(comps)
+
+
+def _cycle_edges(comp, graph):
+    inside = set(comp)
+    return [f"{a} -> {b} (line {ln})" for a in comp for b, ln in sorted(graph[a].items()) if b in inside]
+
+
+def report():
+    """The problems found, one a line (empty where none)."""
+    graph = imports()
+    lines = [f"cycle: {' , '.join(c)}\n    " + "\n    ".join(_cycle_edges(c, graph)) for c in cycles(graph)]
+    lines += [f"upward: {a} (layer {layer(a)}) imports {b} (layer {layer(b)}), line {ln}"
+              for a, b, ln in upward(graph)]
+    return lines
+
+
+# ---------------------------------------------------------------- tests
+def test_the_parser_sees_top_level_and_deferred_imports():
+    graph = imports()
+    assert "motordyn.dynamics.base" in graph["motordyn.dynamics.ga"]         # top level
+    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga_factory"]  # deferred in make()
+
+
+def test_no_import_cycle():
+    found = cycles()
+    graph = imports()
+    assert not found, "import cycles:\n" + "\n".join("\n".join(_cycle_edges(c, graph)) for c in found)
+
+
+def test_no_upward_import():
+    found = upward()
+    assert not found, "imports of a higher layer:\n" + "\n".join(f"{a} -> {b} (line {ln})" for a, b, ln in found)
+
+
+def test_the_allow_list_is_still_needed():
+    """An allowed upward import that no longer exists is taken off the list."""
+    graph = imports()
+    assert all(b in graph.get(a, {}) for a, b in ALLOWED_UPWARD), ALLOWED_UPWARD
+
+
+def test_a_deliberate_cycle_is_found():
+    graph = {k: dict(v) for k, v in imports().items()}
+    graph["motordyn.algebra.motors"]["motordyn.dynamics.ga"] = 1          # algebra → dynamics → algebra
+    assert any("motordyn.algebra.motors" in c for c in cycles(graph))
+    assert ("motordyn.algebra.motors", "motordyn.dynamics.ga", 1) in upward(graph)
+
+
+if __name__ == "__main__":
+    print("\n".join(report()) or "no import problem")
