@@ -48,7 +48,7 @@ def _general(dyn, method, args):
 
 def _lean_is_installed(dyn, method):
     hook = getattr(dyn, TERMS[method][0])
-    return hook.__qualname__.startswith("install.") and hook.__name__ in ("call", "mass")
+    return hook.__qualname__.startswith("lean_call.") and hook.__name__ in ("call", "mass")
 
 
 @pytest.mark.parametrize("method", list(TERMS))
@@ -201,10 +201,10 @@ def test_lean_forward_dynamics_is_not_installed_where_the_aba_serves(tmp_path):
     path = write_random_urdf(tmp_path / "chain.urdf", np.random.default_rng(7), ABA_MIN_DOF_COMPILED,
                              joint_types=("revolute",), name="chain")
     dyn = motordyn.load(path)
-    assert "_one_forward" not in vars(dyn) and "_one_rnea" in vars(dyn)
     q = dyn.random_configuration(np.random.default_rng(0))
     v = np.ones(dyn.nv)
-    assert dyn._one_forward(q, v, v) is None                           # the class default: general path
+    assert dyn._one_forward is fast_one._none and _lean_is_installed(dyn, "inverse_dynamics")
+    assert dyn._one_forward(q, v, v) is None                           # always the general path
     np.testing.assert_array_equal(dyn.forward_dynamics(q, v, v), _general(dyn, "forward_dynamics", (q, v, v)))
 
 
