@@ -19,7 +19,8 @@ from example_robot_data.robots_loader import ROBOTS
 
 from motordyn.analysis.crosscheck import compare_backends
 from motordyn.dynamics.mujoco_backend import MujocoDynamics
-from motordyn.model.robots import load, resolve_with_flag
+from motordyn import load
+from motordyn.model.robots import resolve_with_flag
 
 ERD = sorted(name for name, L in ROBOTS.items() if L.urdf_filename)
 TRIANGLE = "inertia must satisfy A + B >= C"

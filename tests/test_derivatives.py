@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf
-from motordyn.model.robots import load
+from motordyn import load
 from motordyn.dynamics.base import NotProvidedError
 
 ROBOTS = ["planar_2dof", "spherical_4dof_regularized", "spherical_4dof_ball", "ur5", "panda", "solo12"]

@@ -22,7 +22,7 @@ pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics import ga as ga_module  # noqa: E402
+from motordyn.dynamics import ga_backend  # noqa: E402
 from motordyn.dynamics import kernels as K  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics, KernelFallbackWarning  # noqa: E402
 from motordyn.dynamics.ga import GADynamics  # noqa: E402
@@ -131,7 +131,7 @@ def test_compile_failure_falls_back_to_reference_with_one_warning(monkeypatch):
 
 
 def test_numba_unusable_falls_back_to_reference(monkeypatch):
-    monkeypatch.setattr(ga_module, "_WARNED", set())
+    monkeypatch.setattr(ga_backend, "_WARNED", set())
     monkeypatch.setitem(sys.modules, "motordyn.dynamics.fast", None)      # import fails
     with pytest.warns(RuntimeWarning, match="compiled GA kernels are unavailable") as rec:
         a, b = motordyn.load("solo12"), motordyn.load("ur5")

@@ -10,7 +10,7 @@ import pytest
 from motordyn.control._stepper import Stepper, take
 from motordyn.control.controllers import Passive
 from motordyn.control.simulate import SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL, simulate
-from motordyn.model.robots import load
+from motordyn import load
 
 BACKENDS = ("ga", "pinocchio")
 ROBOTS = ("planar_2dof", "spherical_4dof", "spherical_4dof_ball")

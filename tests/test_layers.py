@@ -3,8 +3,9 @@
 Every module under ``src/motordyn`` is parsed with :mod:`ast` (nothing is imported); every import
 of a motordyn module counts, at the top of a module or deferred inside a function.  Layers, low
 to high: algebra < model < dynamics < control < analysis < cli, with the application layer
-(bench, sweep, ``cli.reproduce``, ``cli.apidoc``) above everything.  A module may import its own
-layer and the layers below it; ``motordyn/__init__.py`` and the CLI may import anything in the
+(bench, sweep, ``cli.reproduce``, ``cli.apidoc``) above everything, and the ``motordyn`` command
+(``cli.main``, which dispatches to the application's subcommands) on top.  A module may import its
+own layer and the layers below it; ``motordyn/__init__.py`` and the CLI may import anything in the
 core.  Run as a script (``python tests/test_layers.py``) to print the problems found.
 """
 
@@ -30,6 +31,10 @@ LAYERS = {
     "motordyn.cli.reproduce": 6,
     "motordyn.cli.apidoc": 6,
 }
+#: the ``motordyn`` command itself (the package ``motordyn.cli`` and its ``main``), above everything: it
+#: dispatches to every layer, the application's subcommands (``bench``, ``reproduce``) among them,
+#: each imported inside its subcommand; nothing but the console script imports it
+COMMAND = {"motordyn.cli": 7, "motordyn.cli.main": 7}
 
 #: known upward imports, each (importer, imported) with the reason it is still allowed
 ALLOWED_UPWARD = {
@@ -88,7 +93,9 @@ def imports(mods=None):
 
 
 def layer(module):
-    """The layer of ``module`` (:data:`LAYERS`, longest prefix)."""
+    """The layer of ``module`` (:data:`COMMAND`, else :data:`LAYERS` by the longest prefix)."""
+    if module in COMMAND:
+        return COMMAND[module]
     best = max((p for p in LAYERS if module == p or module.startswith(p + ".")), key=len)
     return LAYERS[best]
 
@@ -150,7 +157,7 @@ def report():
 def test_the_parser_sees_top_level_and_deferred_imports():
     graph = imports()
     assert "motordyn.dynamics.base" in graph["motordyn.dynamics.ga"]         # top level
-    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga_factory"]  # deferred in make()
+    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga_backend"]  # deferred in make()
 
 
 def test_no_import_cycle():
@@ -168,6 +175,11 @@ def test_the_allow_list_is_still_needed():
     """An allowed upward import that no longer exists is taken off the list."""
     graph = imports()
     assert all(b in graph.get(a, {}) for a, b in ALLOWED_UPWARD), ALLOWED_UPWARD
+
+
+def test_nothing_imports_the_command():
+    graph = imports()
+    assert not [a for a, targets in graph.items() for b in targets if b in COMMAND and a not in COMMAND]
 
 
 def test_a_deliberate_cycle_is_found():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from motordyn.model.robots import load
+from motordyn import load
 
 
 def d4(f, x, h=1e-3):

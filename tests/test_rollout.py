@@ -13,7 +13,7 @@ from motordyn.control import controllers as ctl  # noqa: E402
 from motordyn.control import rollout  # noqa: E402
 from motordyn.control import simulate as sim  # noqa: E402
 from motordyn.control.references import Constant  # noqa: E402
-from motordyn.model.robots import load  # noqa: E402
+from motordyn import load  # noqa: E402
 
 RTOL = 1e-9
 SCENARIOS = ("nominal", "matched", "mass_0.8", "noise", "saturation")

@@ -9,7 +9,7 @@ from motordyn.control import controllers as C
 from motordyn.control import experiments as X
 from motordyn.control.references import Constant
 from motordyn.control._experiment import summary
-from motordyn.model.robots import load
+from motordyn import load
 
 
 def test_tvlqr_on_a_constant_reference_converges_to_the_discrete_lqr():

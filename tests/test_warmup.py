@@ -5,7 +5,7 @@ pytest.importorskip("numba")
 
 from motordyn.cli.main import main  # noqa: E402
 from motordyn.dynamics import kernels as K, kernels_aba as KA, kernels_derivatives as KD  # noqa: E402
-from motordyn.dynamics import warmup  # noqa: E402
+from motordyn.control import warmup  # noqa: E402
 
 
 def test_every_driver_has_a_task():

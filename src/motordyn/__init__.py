@@ -10,10 +10,12 @@ every term against Pinocchio.
 (2, 2)
 """
 
+import importlib
+
 from motordyn import algebra
-from motordyn.analysis import consistency
 from motordyn.dynamics.base import Dynamics, SingularMassMatrixError
-from motordyn.model.robots import BUNDLED, load, resolve
+from motordyn.dynamics.loading import load
+from motordyn.model.robots import BUNDLED, resolve
 from motordyn.model.urdf import RobotModel, URDFError, read_urdf
 
 __all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
@@ -21,3 +23,19 @@ __all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "BUN
 __version__ = "0.1.0"
 #: the title of the article motordyn implements, by which the documentation cites it
 ARTICLE = "Newton–Euler modeling and Hamiltonians for robot control in the geometric algebra"
+
+#: attributes imported on first use (PEP 562): ``motordyn.consistency`` and ``motordyn.analysis``, so that ``import motordyn`` (and ``import motordyn.algebra``) does not load them
+_LAZY = {"consistency": "motordyn.analysis.consistency", "analysis": "motordyn.analysis"}
+
+
+def __getattr__(name):
+    """``motordyn.consistency`` and ``motordyn.analysis``, imported on first use."""
+    if name in _LAZY:
+        module = importlib.import_module(_LAZY[name])
+        globals()[name] = module
+        return module
+    raise AttributeError(f"module 'motordyn' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

@@ -24,11 +24,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from motordyn.model.robots import load
+from motordyn.dynamics.loading import load
 from motordyn.dynamics.solve import singular_states
 
-__all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "compare_backends",
-           "MultiReport", "conditioning", "table"]
+__all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "conditioning", "table"]
 
 TOLERANCE = 1e-9
 #: terms that solve with M: their tolerance is scaled by cond(M)
@@ -405,6 +404,3 @@ def reports_json(reports):
     """
     return json.dumps([r.to_dict() for r in reports], indent=2, allow_nan=True)
 
-
-# the N-backend suite (motordyn check --backends) lives in its own module; re-exported here
-from motordyn.analysis.crosscheck import MultiReport, compare_backends  # noqa: E402

@@ -20,7 +20,7 @@ import numpy as np
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, conditioning, random_states, table
 from motordyn.dynamics.base import NotProvidedError
-from motordyn.model.robots import load
+from motordyn.dynamics.loading import load
 
 __all__ = ["PairRow", "MultiReport", "compare_backends", "multi_reports_json", "TERMS"]
 

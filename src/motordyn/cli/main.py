@@ -255,7 +255,7 @@ def _warmup(args):
     if importlib.util.find_spec("numba") is None:
         raise CannotRun("numba is not installed: the numpy reference needs no compiling "
                         "(pip install 'motordyn[fast]' for the compiled kernels)")
-    from motordyn.dynamics import warmup
+    from motordyn.control import warmup
 
     def progress(task, seconds):
         print(f"  {task}: {seconds:.1f} s", flush=True)
@@ -267,7 +267,7 @@ def _warmup(args):
 
 
 def _add_warmup(sub):
-    """The ``warmup`` subcommand (:mod:`motordyn.dynamics.warmup`)."""
+    """The ``warmup`` subcommand (:mod:`motordyn.control.warmup`)."""
     w = sub.add_parser(
         "warmup", help="compile every GA kernel into numba's cache (once, after installing)",
         description="Compile every numba kernel of the GA backend ahead of its first use, in "

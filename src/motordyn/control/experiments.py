@@ -43,7 +43,7 @@ from motordyn.dynamics import registry
 from motordyn.control import controllers as ctl
 from motordyn.control._experiment import Experiment, summary
 from motordyn.control.references import Constant, Sinusoid
-from motordyn.model.robots import load
+from motordyn.dynamics.loading import load
 
 __all__ = ["Experiment", "get", "list_names", "NAMES", "ASSUMPTIONS", "ARTICLE_GAINS", "summary",
            "joint_angles_2dof", "tracking_reference_4dof", "BACKENDS", "bangbang_2dof",

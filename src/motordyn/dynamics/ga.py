@@ -27,7 +27,7 @@ from motordyn.dynamics.base import Dynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
 from motordyn.dynamics.ga_derivatives import GADerivatives
 
-__all__ = ["GADynamics", "make"]
+__all__ = ["GADynamics"]
 
 
 def _crm(s):
@@ -287,48 +287,3 @@ class GADynamics(GADerivatives, Dynamics):
         """``ṗ = τ + Cᵀv - g``, with ``(Cᵀv)_c = P^c_j · [s_j, L_c]`` (Hamilton's equations on the group)."""
         L, NG, s, _, Pc, _ = self._hamiltonian_terms(q, p)
         return tau + self._reduce(ga.pair(Pc, ga.bracket(s, L)) + ga.pair(NG, L))
-
-
-def make(spec):
-    """Registry factory (:mod:`motordyn.dynamics.registry`): the GA backend on motordyn's own reading.
-
-    ``spec.options["fast"]``: compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`, needs
-    numba; every joint type) or the numpy reference; default compiled if numba is installed.
-    Where numba is installed but cannot be imported or used, the numpy reference serves
-    the robot (one warning).
-
-    Parameters
-    ----------
-    spec : RobotSpec
-
-    Returns
-    -------
-    GADynamics
-    """
-    import importlib.util
-
-    if spec.model is None:
-        raise ValueError(f"{spec.source}: the GA backend needs motordyn's own reading of the robot")
-    fast = spec.options.get("fast")
-    if fast is None:
-        fast = importlib.util.find_spec("numba") is not None
-    if fast and spec.model.n_bodies:                # a robot without bodies: nothing to compile
-        try:
-            from motordyn.dynamics.fast import FastGADynamics
-        except Exception as e:                      # noqa: BLE001 - a broken numba install
-            _warn_numpy_once(e)
-        else:
-            return FastGADynamics(spec.model)
-    return GADynamics(spec.model)
-
-
-_WARNED = set()
-
-
-def _warn_numpy_once(error):
-    """One warning per failure: the compiled kernels are unavailable in this process."""
-    if repr(error) not in _WARNED:
-        _WARNED.add(repr(error))
-        import warnings
-        warnings.warn(f"the compiled GA kernels are unavailable ({error!r}); the numpy reference "
-                      "recursion runs instead (same results, slower)", RuntimeWarning, stacklevel=4)

@@ -441,5 +441,6 @@ def make(spec):
     PinocchioDynamics
     """
     if spec.description is not None:
-        return spec.description.pinocchio(spec.gravity)
+        d = spec.description
+        return PinocchioDynamics(d.pinocchio_model(spec.gravity), source=f"<builder {d.name}>")
     return PinocchioDynamics.from_urdf(spec.path, **spec.reading())

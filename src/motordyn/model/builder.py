@@ -183,8 +183,8 @@ class RobotDescription:
         return out
 
     # ------------------------------------------------------------------ Pinocchio's model
-    def pinocchio(self, gravity=(0.0, 0.0, -9.81)):
-        """The Pinocchio backend on a model built through Pinocchio's own API.
+    def pinocchio_model(self, gravity=(0.0, 0.0, -9.81)):
+        """The same robot built through Pinocchio's own API (for the Pinocchio backend).
 
         Parameters
         ----------
@@ -192,11 +192,10 @@ class RobotDescription:
 
         Returns
         -------
-        PinocchioDynamics
+        pinocchio.Model
+            Its joints named as the bodies, in depth-first order.
         """
         import pinocchio as pin
-
-        from motordyn.dynamics.pinocchio_backend import PinocchioDynamics
 
         model = pin.Model()
         model.gravity.linear = np.asarray(gravity, dtype=float)
@@ -207,7 +206,7 @@ class RobotDescription:
             placement = pin.SE3(b.placement[:3, :3].copy(), b.placement[:3, 3].copy())
             jid[old] = model.addJoint(parent, _pin_joint(pin, b), placement, b.name)
             model.appendBodyToJoint(jid[old], pin.Inertia(b.mass, b.com, b.inertia), pin.SE3.Identity())
-        return PinocchioDynamics(model, source=f"<builder {self.name}>")
+        return model
 
 
 def _pin_joint(pin, b):

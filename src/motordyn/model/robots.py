@@ -1,13 +1,15 @@
-"""Robot sources: bundled URDFs, example-robot-data names, or a path; and ``load``."""
+"""Robot sources: bundled URDFs, example-robot-data names, or a path.
+
+Only where a robot comes from; :func:`motordyn.load` (:mod:`motordyn.dynamics.loading`) builds its
+dynamics.
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-import numpy as np
-
-__all__ = ["BUNDLED", "resolve", "load"]
+__all__ = ["BUNDLED", "BUILT", "resolve", "resolve_with_flag"]
 
 _HERE = Path(__file__).resolve().parent
 #: bundled URDFs: inside the wheel, or the repository's urdf/ in an editable install
@@ -80,67 +82,3 @@ def resolve_with_flag(source):
         raise ValueError(f"{s!r}: not a URDF path, a bundled robot {BUNDLED} "
                          "or an example-robot-data robot name")
     return found
-
-
-def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=True,
-         gravity=(0.0, 0.0, -9.81), fast=None):
-    """Load a robot's dynamics behind the one :class:`~motordyn.Dynamics` interface.
-
-    Parameters
-    ----------
-    source : str, Path or RobotDescription
-        See :func:`resolve`; or a robot built in code (:mod:`motordyn.model.builder`).
-    backend : str
-        A registered backend (:func:`motordyn.dynamics.registry.names`): ``"ga"``, the motor-algebra
-        recursion on motordyn's own reading of the URDF; ``"pinocchio"``, Pinocchio on the
-        same file.  Every backend uses the same joint order.
-    floating_base : bool, optional
-        Add a free-flyer root joint (``root_joint``: translation and quaternion ``(x, y, z,
-        w)``).  Default: an example-robot-data robot takes its own free-flyer flag; a path
-        is floating if its URDF declares a floating joint, and fixed otherwise.
-        ``dyn.floating_base`` says which was used.
-    mimic : {"couple", "independent", "error"}
-        Mimic joints follow their leader (default), load as independent joints (with a
-        warning), or are refused (:func:`motordyn.model.urdf.read_urdf`).
-    strict : bool
-        Refuse a body whose inertia is not positive semi-definite (default); ``False``
-        loads it with a warning, and lets ``backend="pinocchio"`` load any file that
-        Pinocchio's own reader loads.
-    gravity : array_like, shape (3,)
-    fast : bool, optional
-        GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`,
-        needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
-        (:class:`~motordyn.dynamics.ga.GADynamics`).  Default: compiled if numba is
-        installed.  Both give the same results to 1e-12.
-
-    Returns
-    -------
-    Dynamics
-    """
-    import warnings
-
-    from motordyn.dynamics import registry as backends
-    from motordyn.model.urdf import URDFError, read_urdf
-
-    make = backends.factory(backend)
-    options = {} if fast is None else {"fast": bool(fast)}
-    g = tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
-    if isinstance(source, str) and source in BUILT:
-        from motordyn.model import builder
-        source = getattr(builder, BUILT[source])()
-    if hasattr(source, "pinocchio") and hasattr(source, "robot_model"):       # built in code
-        spec = backends.RobotSpec(source.name, None, source.robot_model(g), source.floating_base, g,
-                                  description=source, options=options)
-        return make(spec)
-    path, ff = resolve_with_flag(source)
-    add_root = bool(ff if floating_base is None else floating_base)
-    try:
-        model = read_urdf(path, mimic=mimic, gravity=g, floating_base=add_root, strict=strict)
-    except URDFError as e:
-        if strict or backend != "pinocchio":
-            raise
-        warnings.warn(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
-                      "mimic joints independent", stacklevel=2)
-        model = None
-    spec = backends.RobotSpec(str(source), path, model, add_root, g, options=options)
-    return make(spec)

@@ -1,4 +1,4 @@
-"""Compile every numba kernel of the GA backend into numba's on-disk cache: ``motordyn warmup``.
+"""Compile every numba kernel of the GA backend and of the compiled closed loop into numba's on-disk cache: ``motordyn warmup``.
 
 A fresh install has no compiled kernels: each one compiles at its first use in a process (3 to
 35 s apiece on a 2-core machine, about 2.5 min for all of them).  :func:`warm` compiles them all
@@ -8,7 +8,9 @@ later process loads them from there in well under a second each.  The compiled c
 depend on the robot (every robot's constant arrays have the same types), so one small robot
 warms them all.
 
-The README's install command runs it once, after ``pip install``.
+The README's install command runs it once, after ``pip install``.  It lives in the control layer,
+the lowest that sees both the dynamics kernels and the compiled closed loop
+(:mod:`motordyn.control.rollout`) it warms.
 """
 
 from __future__ import annotations
@@ -60,6 +62,24 @@ def _calls(dyn, task, B):
     return calls[task]
 
 
+def _rollout():
+    """The compiled closed loop (:mod:`motordyn.control.rollout`) on two states of the ``pd_2dof``
+    preset: the momentum PD law on :data:`ROBOT`, as a controller sweep's cell runs it."""
+    import warnings
+
+    from motordyn.control import controllers, experiments
+
+    exp = experiments.get("pd_2dof", backend="ga")
+    exp = exp.with_settings(controller=controllers.MomentumPD,
+                            gains={k: np.asarray(v, dtype=float) if isinstance(v, list) else v
+                                   for k, v in experiments.ARTICLE_GAINS["pd_2dof"].items()})
+    q0 = exp.q0 + np.random.default_rng(0).uniform(-np.radians(10.0), np.radians(10.0), (2, exp.n))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        exp.run(q0=q0, v0=np.zeros_like(q0), t_final=0.002, dt=1e-3, seed=0, progress=False,
+                disturbance="none", mass_scale=1.0, noise=0.0, saturation=None, compiled=True, energies=False)
+
+
 def warm_task(task):
     """Compile (or load from the cache) the kernels of one task of :data:`TASKS` in this process.
 
@@ -76,12 +96,11 @@ def warm_task(task):
         raise ValueError(f"task: unknown warm-up task {task!r}; expected one of {', '.join(TASKS)}")
     t0 = time.perf_counter()
     if task == "rollout":
-        from motordyn import sweep
-        sweep.simulate_cell(ROBOT, "MomentumPD", "nominal", seeds=2, t_final=0.002, compiled=True)
+        _rollout()
         return time.perf_counter() - t0
-    import motordyn
     from motordyn.dynamics.fast import PARALLEL_BATCH, FastGADynamics
-    dyn = motordyn.load(ROBOT)
+    from motordyn.dynamics.loading import load
+    dyn = load(ROBOT)
     if not isinstance(dyn, FastGADynamics):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")
     for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers

@@ -1,0 +1,78 @@
+"""``load``: a robot's source and options → its dynamics, by the backend registry.
+
+:mod:`motordyn.model.robots` says where a robot comes from (a bundled URDF, an example-robot-data
+name, a path, a robot built in code); this module reads it and builds the backend's
+:class:`~motordyn.Dynamics` (:mod:`motordyn.dynamics.registry`).  ``motordyn.load`` is this
+function.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from motordyn.dynamics import registry as backends
+from motordyn.model import builder
+from motordyn.model.robots import BUILT, resolve_with_flag
+from motordyn.model.urdf import URDFError, read_urdf
+
+__all__ = ["load"]
+
+
+def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=True,
+         gravity=(0.0, 0.0, -9.81), fast=None):
+    """Load a robot's dynamics behind the one :class:`~motordyn.Dynamics` interface.
+
+    Parameters
+    ----------
+    source : str, Path or RobotDescription
+        See :func:`motordyn.model.robots.resolve`; or a robot built in code (:mod:`motordyn.model.builder`).
+    backend : str
+        A registered backend (:func:`motordyn.dynamics.registry.names`): ``"ga"``, the motor-algebra
+        recursion on motordyn's own reading of the URDF; ``"pinocchio"``, Pinocchio on the
+        same file.  Every backend uses the same joint order.
+    floating_base : bool, optional
+        Add a free-flyer root joint (``root_joint``: translation and quaternion ``(x, y, z,
+        w)``).  Default: an example-robot-data robot takes its own free-flyer flag; a path
+        is floating if its URDF declares a floating joint, and fixed otherwise.
+        ``dyn.floating_base`` says which was used.
+    mimic : {"couple", "independent", "error"}
+        Mimic joints follow their leader (default), load as independent joints (with a
+        warning), or are refused (:func:`motordyn.model.urdf.read_urdf`).
+    strict : bool
+        Refuse a body whose inertia is not positive semi-definite (default); ``False``
+        loads it with a warning, and lets ``backend="pinocchio"`` load any file that
+        Pinocchio's own reader loads.
+    gravity : array_like, shape (3,)
+    fast : bool, optional
+        GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`,
+        needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
+        (:class:`~motordyn.dynamics.ga.GADynamics`).  Default: compiled if numba is
+        installed.  Both give the same results to 1e-12.
+
+    Returns
+    -------
+    Dynamics
+    """
+    make = backends.factory(backend)
+    options = {} if fast is None else {"fast": bool(fast)}
+    g = tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
+    if isinstance(source, str) and source in BUILT:
+        source = getattr(builder, BUILT[source])()
+    if isinstance(source, builder.RobotDescription):                          # built in code
+        spec = backends.RobotSpec(source.name, None, source.robot_model(g), source.floating_base, g,
+                                  description=source, options=options)
+        return make(spec)
+    path, ff = resolve_with_flag(source)
+    add_root = bool(ff if floating_base is None else floating_base)
+    try:
+        model = read_urdf(path, mimic=mimic, gravity=g, floating_base=add_root, strict=strict)
+    except URDFError as e:
+        if strict or backend != "pinocchio":
+            raise
+        warnings.warn(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
+                      "mimic joints independent", stacklevel=2)
+        model = None
+    spec = backends.RobotSpec(str(source), path, model, add_root, g, options=options)
+    return make(spec)
