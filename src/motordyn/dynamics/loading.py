@@ -12,8 +12,6 @@ import warnings
 
 import numpy as np
 
-from motordyn.dynamics import registry as backends
-from motordyn.model import builder
 from motordyn.model.robots import BUILT, resolve_with_flag
 from motordyn.model.urdf import URDFError, read_urdf
 
@@ -55,6 +53,9 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     -------
     Dynamics
     """
+    from motordyn.dynamics import registry as backends       # (importlib.metadata: on first load only)
+    from motordyn.model import builder
+
     make = backends.factory(backend)
     options = {} if fast is None else {"fast": bool(fast)}
     g = tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
