@@ -153,9 +153,8 @@ def asm_counts():
     doubles, ``ymm`` 4, ``xmm`` 2) and ``sd`` (one double).
     """
     from numba import njit
-    from motordyn.dynamics import kernels as K
-    from motordyn.dynamics.kernels_algebra import JIT
-    from motordyn.dynamics.kernels_simd import BLOCK_JIT, DRIVERS
+    from motordyn.dynamics.fast import _DRIVERS
+    from motordyn.dynamics.kernels_simd import BLOCK_JIT
     ga = motordyn.load("ur5")
     x = ga._inputs(q=ga.random_configuration(0, 2), v=np.zeros((2, ga.nv)), a=np.zeros((2, ga.nv)))[0]
     n, ops = ga.nv, re.compile(r"^\s*v(?:add|sub|mul|fn?madd\d*|fn?msub\d*)(pd|sd)\s+(.*)$")
@@ -165,7 +164,7 @@ def asm_counts():
             "forward": (x[0], ga._motors(x[0]), x[1], x[2], ga._pk, np.empty((2, n)), np.empty((2, 2)))}
     out = {}
     for name, a in args.items():
-        fresh = njit(**(BLOCK_JIT if name in DRIVERS else JIT))(K.SERIAL[name].py_func)
+        fresh = njit(**BLOCK_JIT)(_DRIVERS[name][1].py_func)        # the serial block driver
         fresh(*a)
         c = dict.fromkeys(("zmm", "ymm", "xmm", "sd"), 0)
         for line in fresh.inspect_asm(fresh.signatures[0]).splitlines():

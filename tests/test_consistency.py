@@ -63,7 +63,7 @@ def test_singular_mass_matrix_skips_solve_terms_only():
     status = {r.term: r.status for r in report.rows}
     assert {t for t, s in status.items() if s == "skipped"} == set(SOLVES)
     assert all(s == "ok" for t, s in status.items() if t not in SOLVES)
-    assert "massless bodies: LHand" in report.note and report.passed
+    assert "massless bodies: " in report.note and "LHand" in report.note and report.passed
 
 @pytest.mark.parametrize("tree", [False, True], ids=["chain", "tree"])
 @pytest.mark.parametrize("n", [1, 3, 7, 12])

@@ -23,7 +23,6 @@ pytest.importorskip("numba")
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
 from motordyn.dynamics import ga_backend  # noqa: E402
-from motordyn.dynamics import kernels as K  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics, KernelFallbackWarning  # noqa: E402
 from motordyn.dynamics.ga import GADynamics  # noqa: E402
 
@@ -31,7 +30,8 @@ SRC = Path(fast_module.__file__).resolve().parents[2]
 
 
 def _signatures():
-    return {k: sum(len(d[k].signatures) for d in (K.SERIAL, K.PARALLEL) if k in d) for k in K.SERIAL}
+    """Compiled signatures of every driver's one-state (0), serial (1) and parallel (2) compilation."""
+    return {(k, i): len(d.signatures) for k, ds in fast_module._DRIVERS.items() for i, d in enumerate(ds)}
 
 
 @pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
@@ -44,7 +44,7 @@ def test_read_only_and_strided_inputs_do_not_recompile():
              lambda q, v, a: dyn.forward_dynamics(q, v, a), lambda q, v, a: dyn.hamiltonian_gradient(q, v)]
     expected = [[f(q[:B], v[:B], a[:B]) for B in (1, 70)] for f in calls]   # serial and parallel drivers
     before = _signatures()
-    assert all(n >= 1 for k, n in before.items() if k.replace("_one", "") in ("rnea", "mass_matrix", "forward", "hamilton"))
+    assert all(before[k, 2] == 1 for k in ("rnea", "mass_matrix", "forward", "hamilton"))    # B = 70: parallel
     frozen = [x.copy() for x in (q, v, a)]
     for x in frozen:
         x.flags.writeable = False
@@ -56,7 +56,8 @@ def test_read_only_and_strided_inputs_do_not_recompile():
                 got = f(*(x[:B] for x in args))
                 for g, e in zip(got if isinstance(got, tuple) else (got,), w if isinstance(w, tuple) else (w,)):
                     np.testing.assert_array_equal(g, e)
-    assert _signatures() == before
+    after = _signatures()                            # a one-state driver may compile now, once
+    assert all(n <= 1 for n in after.values()) and all(after[k] == n for k, n in before.items() if n)
 
 
 _NO_CACHE = """

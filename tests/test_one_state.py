@@ -13,7 +13,6 @@ pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics import kernels as K  # noqa: E402
 from motordyn.dynamics.ga import GADynamics  # noqa: E402
 from motordyn.dynamics.inputs import QUATERNION_TOLERANCE  # noqa: E402
 from motordyn.dynamics.kernels_simd import WIDTH  # noqa: E402
@@ -69,11 +68,11 @@ def test_drivers_run_at_their_compiled_entry_point(solo, monkeypatch):
     q = solo.random_configuration(4, 3)
     v = np.random.default_rng(4).uniform(-1, 1, (3, solo.nv))
     first = solo.inverse_dynamics(q, v, v)                   # through the dispatcher
-    entry = fast_module._READY[K.SERIAL["rnea"]]
-    assert entry is not K.SERIAL["rnea"] and callable(entry)
+    entry = fast_module._READY[fast_module._DRIVERS["rnea"][1]]
+    assert entry is not fast_module._DRIVERS["rnea"][1] and callable(entry)
     np.testing.assert_array_equal(solo.inverse_dynamics(q, v, v), first)   # through the entry point
     out, qn = np.empty_like(first), solo._inputs(q=q)[0][0]             # (quaternions normalized)
-    K.SERIAL["rnea"](qn, solo._motors(qn), v, v, solo._pk, out)
+    fast_module._DRIVERS["rnea"][1](qn, solo._motors(qn), v, v, solo._pk, out)
     np.testing.assert_array_equal(out, first)
 
 

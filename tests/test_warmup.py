@@ -4,14 +4,17 @@ import pytest
 pytest.importorskip("numba")
 
 from motordyn.cli.main import main  # noqa: E402
-from motordyn.dynamics import kernels as K, kernels_aba as KA, kernels_derivatives as KD  # noqa: E402
+from motordyn.dynamics import (kernels as K, kernels_aba as KA, kernels_derivatives as KD,  # noqa: E402
+                               kernels_simd as KS, kernels_simd_hamilton as KH, kernels_simd_solve as KL)
+
+MODULES = (K, KA, KD, KS, KH, KL)
 from motordyn.control import warmup  # noqa: E402
 
 
 def test_every_driver_has_a_task():
-    drivers = set(K.SERIAL) | set(KA.SERIAL) | set(KD.SERIAL)
+    drivers = set().union(*(m.SERIAL for m in MODULES))
     one = {d for d in drivers if d.endswith("_one")}                 # the one-state variants
-    assert {d[:-4] for d in one} <= drivers and one.isdisjoint(K.PARALLEL)
+    assert {d[:-4] for d in one} <= drivers and one.isdisjoint(set().union(*(m.PARALLEL for m in MODULES)))
     assert (drivers - one) | {"rollout"} == set(warmup.TASKS)
     assert len(warmup.TASKS) == len(set(warmup.TASKS))
 
@@ -19,9 +22,10 @@ def test_every_driver_has_a_task():
 @pytest.mark.parametrize("task", ["momenta", "energies", "mass_matrix"])
 def test_a_task_compiles_its_serial_and_parallel_drivers(task):
     warmup.warm_task(task)
-    assert K.SERIAL[task].signatures and K.PARALLEL[task].signatures
-    if task + "_one" in K.SERIAL:
-        assert K.SERIAL[task + "_one"].signatures
+    m = next(m for m in MODULES if task in m.SERIAL)
+    assert m.SERIAL[task].signatures and m.PARALLEL[task].signatures
+    if task + "_one" in m.SERIAL:
+        assert m.SERIAL[task + "_one"].signatures
 
 
 def test_warm_in_a_worker_process():

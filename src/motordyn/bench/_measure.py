@@ -253,8 +253,7 @@ def warmup(ops=OPS, source="planar_2dof"):
     if not out["numba"]:
         out.update(total_s=time.perf_counter() - t0, threading_layer=None)
         return out
-    from motordyn.dynamics import kernels as K
-    from motordyn.dynamics.fast import PARALLEL_BATCH
+    from motordyn.dynamics.fast import _DRIVERS, PARALLEL_BATCH
     per = {}
     for op in ("momenta",) + tuple(ops):
         row = {}
@@ -269,9 +268,9 @@ def warmup(ops=OPS, source="planar_2dof"):
                 _ga_call(op, dyn, S)()
             row[key] = time.perf_counter() - t
         name = KERNEL[op]
-        hits = sum(K.SERIAL[name].stats.cache_hits.values()) + sum(K.PARALLEL[name].stats.cache_hits.values())
-        miss = (sum(K.SERIAL[name].stats.cache_misses.values())
-                + sum(K.PARALLEL[name].stats.cache_misses.values()))
+        kernels = set(_DRIVERS[name])                   # its one-state, serial and parallel compilations
+        hits = sum(sum(k.stats.cache_hits.values()) for k in kernels)
+        miss = sum(sum(k.stats.cache_misses.values()) for k in kernels)
         row.update(cache_hits=hits, cache_misses=miss)
         per[op] = row
     import numba

@@ -23,7 +23,6 @@ refused (``"singular"``) sends the whole batch to the Python loop, which handles
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -34,9 +33,8 @@ from motordyn.control import simulate as sim
 from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
-from motordyn.dynamics import kernels as K
 from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
-from motordyn.dynamics.kernels_algebra import CACHE
+from motordyn.dynamics.kernels_algebra import CACHE, renamed, source_tag
 from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
 from motordyn.dynamics.kernels_robot import borrowed_robot
 from motordyn.dynamics.solve import MAX_CONDITION
@@ -182,8 +180,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
     return -1
 
 
-_KERNEL = njit(cache=CACHE, **LAW_JIT)(K._renamed(_rollout, "_" + K._source_tag(
-    __file__, Path(__file__).with_name("_laws_compiled.py"))))
+_KERNEL = njit(cache=CACHE, **LAW_JIT)(renamed(_rollout, "_" + source_tag(__name__)))
 
 
 def _arg(x):

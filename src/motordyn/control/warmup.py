@@ -33,6 +33,12 @@ TASKS = ("hamiltonian_blocks", "forward_derivatives", "rnea_derivatives", "rollo
 #: on one state ``(nq,)``, ``(nv,)``
 LEAN = {"rnea": lambda dyn, q, v: dyn.inverse_dynamics(q, v, v), "mass_matrix": lambda dyn, q, v: dyn.mass_matrix(q),
         "forward": lambda dyn, q, v: dyn.forward_dynamics(q, v, v)}
+#: the one-state block driver (``*_one``) behind each lean call, which serves one state where the
+#: lean call does not apply (an ``out`` given, a joint type whose motor numpy computes)
+_BEHIND_LEAN = {
+    "rnea": lambda dyn, q, v: dyn._run("rnea", q, (v, v), (np.empty((1, dyn.nv)),)),
+    "mass_matrix": lambda dyn, q, v: dyn._run("mass_matrix", q, (), (np.empty((1, dyn.nv, dyn.nv)), False)),
+    "forward": lambda dyn, q, v: dyn._run("forward", q, (v, v), (np.empty((1, dyn.nv)), np.empty((1, 2))))}
 #: the robot every task runs on (2 revolute joints: quick to load; the kernels are the same)
 ROBOT = "planar_2dof"
 
@@ -106,7 +112,9 @@ def warm_task(task):
     for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers
         _calls(dyn, task, B)()
     if task in LEAN:                                   # and the lean one-state call (fast_one.py)
-        LEAN[task](dyn, dyn.random_configuration(np.random.default_rng(0)), np.ones(dyn.nv))
+        q1 = dyn.random_configuration(np.random.default_rng(0))
+        LEAN[task](dyn, q1, np.ones(dyn.nv))
+        _BEHIND_LEAN[task](dyn, q1[None], np.ones((1, dyn.nv)))
     return time.perf_counter() - t0
 
 

@@ -22,6 +22,9 @@ from motordyn.dynamics import kernels_aba as KA
 from motordyn.dynamics import fast_one
 from motordyn.dynamics.fast_one import KernelFallbackWarning
 from motordyn.dynamics import kernels_derivatives as KD
+from motordyn.dynamics import kernels_simd as KS
+from motordyn.dynamics import kernels_simd_hamilton as KH
+from motordyn.dynamics import kernels_simd_solve as KL
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.kernels_stream import STREAM_BYTES
 from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
@@ -81,7 +84,7 @@ _F64 = np.dtype(np.float64)
 #: driver name → its (one-state, serial, parallel) compilations (the serial one where a driver
 #: has no ``*_one`` variant)
 _DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL[name]), m.SERIAL[name], m.PARALLEL[name])
-            for m in (K, KA, KD) for name in m.SERIAL if not name.endswith("_one")}
+            for m in (K, KA, KD, KS, KH, KL) for name in m.SERIAL if not name.endswith("_one")}
 
 
 def _robot(model, col, Gc, Gr):

@@ -20,22 +20,16 @@ and have a one-state variant (``*_one``) whose scratch is one state wide.
 
 from __future__ import annotations
 
-import hashlib
-import types
-from pathlib import Path
-
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import (CACHE, JIT, MOTOR, SLIDE, TURN, add_into, add_into2,
+from motordyn.dynamics.kernels_algebra import (JIT, compiled, MOTOR, SLIDE, TURN, add_into, add_into2,
                                                apply_N, bracket, cobracket_add,
                                                copy_into, dot6, gp, group_motor,
                                                line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
-from motordyn.dynamics.kernels_simd import (BLOCK_JIT, DRIVERS as SIMD_DRIVERS, coriolis_block, rnea_block,
-                                            subtree_masses)
-from motordyn.dynamics.kernels_simd_hamilton import DRIVERS as HAMILTON_DRIVERS, hamilton_block
-from motordyn.dynamics.kernels_simd_solve import DRIVERS as SOLVE_DRIVERS
+from motordyn.dynamics.kernels_simd import BLOCK_JIT, coriolis_block, rnea_block, subtree_masses
+from motordyn.dynamics.kernels_simd_hamilton import hamilton_block
 from motordyn.dynamics.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported
 
 # ------------------------------------------------------------------ kinematics, columns
@@ -274,52 +268,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             energies1(Q[b], Em[b], V[b], rb, T[b], Vout[b])
 
-    blocks = dict(SIMD_DRIVERS, **SOLVE_DRIVERS, **HAMILTON_DRIVERS)   # τ, M, C, q̈, M⁻¹b, H: SIMD blocks
-    fns = dict(blocks, momenta=momenta, energies=energies)
-    return compiled(fns, flags={k: BLOCK_JIT for k in blocks})
-
-
-#: the files every compiled driver inlines from (their digest names the cached drivers)
-SOURCES = ("kernels.py", "kernels_algebra.py", "kernels_robot.py", "kernels_simd.py", "kernels_simd_hamilton.py",
-           "kernels_simd_solve.py", "kernels_stream.py")
-
-
-def compiled(fns, extra=(), flags=None):
-    """Serial and ``prange``-parallel compilations of the batch loops ``fns``, cached under names
-    that carry a digest of :data:`SOURCES` and the ``extra`` files of this directory (the
-    one-state drivers, ``*_one``, serial only).
-
-    ``flags``: numba options per driver name (default :data:`~motordyn.dynamics.kernels_algebra.JIT`).
-    numba checks a cached function against its own file only; the digest makes an edit of
-    any of the kernels' source files miss the cache.
-    """
-    tag, flags = _source_tag(*extra), flags or {}
-    return ({k: njit(cache=CACHE, **flags.get(k, JIT))(_renamed(f, "_" + tag)) for k, f in fns.items()},
-            {k: njit(parallel=True, cache=CACHE, **flags.get(k, JIT))(_renamed(f, "_parallel_" + tag))
-             for k, f in fns.items() if not k.endswith("_one")})
-
-
-def _source_tag(*extra):
-    """A digest of :data:`SOURCES` and the ``extra`` files (names in this directory, or paths).
-
-    numba checks a cached function against its own file only; the drivers carry this digest in
-    their names so that an edit of any file they inline (e.g. :mod:`~motordyn.dynamics.kernels_algebra`)
-    also misses the cache.
-    """
-    h = hashlib.sha1()
-    for path in SOURCES + extra:
-        h.update((Path(__file__).parent / path).read_bytes())
-    return h.hexdigest()[:12]
-
-
-def _renamed(f, suffix):
-    """A copy of ``f`` under another qualified name: numba's on-disk cache is keyed by the
-    name, so the serial and parallel compilations of one driver must not share it (nor
-    drivers of other sources)."""
-    g = types.FunctionType(f.__code__, f.__globals__, f.__name__ + suffix, f.__defaults__,
-                           f.__closure__)
-    g.__qualname__ = f.__qualname__ + suffix
-    return g
+    return compiled(dict(momenta=momenta, energies=energies), __name__)
 
 
 SERIAL, PARALLEL = _drivers()

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import columns, compiled, kinematics, twists
-from motordyn.dynamics.kernels_algebra import (JIT, add_into, apply_N, bracket, cholesky_solve,
+from motordyn.dynamics.kernels import columns, kinematics, twists
+from motordyn.dynamics.kernels_algebra import (JIT, compiled, add_into, apply_N, bracket, cholesky_solve,
                                                cobracket_add, dot6, inertia_matrix, matvec6, zero)
 from motordyn.dynamics.kernels_robot import robot
 
@@ -123,7 +123,7 @@ def _drivers():
         for b in prange(Q.shape[0]):
             diag[b, 0], diag[b, 1] = aba1(Q[b], Em[b], V[b], Tau[b], rb, out[b])
 
-    return compiled({"aba": aba}, ("kernels_aba.py",))
+    return compiled({"aba": aba}, __name__)
 
 
 SERIAL, PARALLEL = _drivers()

@@ -12,7 +12,12 @@ process instead, with one warning (:data:`CACHE`).
 
 from __future__ import annotations
 
+import ast
+import functools
+import hashlib
+import types
 import warnings
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -43,6 +48,76 @@ def _cache_works():
 CACHE = _cache_works()
 #: compile options of every kernel: IEEE arithmetic except fused multiply-adds
 JIT = dict(fastmath={"contract"}, error_model="numpy", nogil=True)
+
+
+def compiled(fns, module, flags=JIT):
+    """Serial and ``prange``-parallel compilations of the batch drivers ``fns`` (name → Python
+    function) of ``module``, cached on disk (:data:`CACHE`) under names that carry
+    :func:`source_tag` of ``module`` (the one-state drivers, ``*_one``, serial only).
+
+    ``flags``: their numba options.  numba checks a cached function against its own file
+    only, and the functions a driver calls are compiled into it; the digest in its name makes an
+    edit of any file it calls into miss the cache, and only those: an edit recompiles the
+    drivers of the modules that depend on the edited file, no others.
+    """
+    tag = source_tag(module)
+    return ({k: njit(cache=CACHE, **flags)(renamed(f, "_" + tag)) for k, f in fns.items()},
+            {k: njit(parallel=True, cache=CACHE, **flags)(renamed(f, "_parallel_" + tag))
+             for k, f in fns.items() if not k.endswith("_one")})
+
+
+def source_tag(module):
+    """A 12-digit digest of the source of ``module`` (a dotted name under :mod:`motordyn`) and of
+    every compiled-code module it imports from, transitively (:func:`numba_sources`)."""
+    h = hashlib.sha1()
+    for path in numba_sources(module):
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+_ROOT = Path(__file__).resolve().parents[1]          # the motordyn package
+
+
+def _path(module):
+    path = _ROOT.joinpath(*module.split(".")[1:])
+    return path.with_suffix(".py") if path.with_suffix(".py").is_file() else path / "__init__.py"
+
+
+@functools.cache
+def numba_sources(module):
+    """The files of ``module`` and of the modules of numba code (a file that imports :mod:`numba`)
+    it imports from, transitively through such modules, as a sorted tuple of paths."""
+    seen, todo = set(), [module]
+    while todo:
+        path = _path(todo.pop())
+        if path in seen or not path.is_file():
+            continue
+        tree = ast.parse(path.read_text())
+        if path != _path(module) and not _imports_numba(tree):
+            continue
+        seen.add(path)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("motordyn"):
+                for alias in node.names:                 # ``from motordyn.a import b``: module a.b or a
+                    sub = f"{node.module}.{alias.name}"
+                    todo.append(sub if _path(sub).is_file() else node.module)
+    return tuple(sorted(seen))
+
+
+def _imports_numba(tree):
+    return any(isinstance(n, ast.Import) and any(a.name.split(".")[0] == "numba" for a in n.names)
+               or isinstance(n, ast.ImportFrom) and (n.module or "").split(".")[0] == "numba"
+               for n in tree.body)
+
+
+def renamed(f, suffix):
+    """A copy of ``f`` under another qualified name: numba's on-disk cache is keyed by the name,
+    so the serial and parallel compilations of one driver, or those of different sources,
+    must not share it."""
+    g = types.FunctionType(f.__code__, f.__globals__, f.__name__ + suffix, f.__defaults__,
+                           f.__closure__)
+    g.__qualname__ = f.__qualname__ + suffix
+    return g
 
 
 @njit(inline="always", **JIT)

@@ -22,10 +22,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, compiled, composite,
+from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, composite,
                                        kinematics, mass_from, momenta_sums, ne_state,
                                        reduce_mat, rnea_from, twists)
-from motordyn.dynamics.kernels_algebra import (JIT, add_into, add_into2, apply_N, bracket,
+from motordyn.dynamics.kernels_algebra import (JIT, compiled, add_into, add_into2, apply_N, bracket,
                                                cholesky_factor, cholesky_subst, dot6, gp,
                                                rotation_translation, zero2)
 from motordyn.dynamics.kernels_robot import robot
@@ -422,7 +422,7 @@ def _drivers():
     fns = dict(rnea_derivatives=rnea_derivatives, gravity_derivative=gravity_derivative,
                forward_derivatives=forward_derivatives, hamiltonian_blocks=hamiltonian_blocks,
                jacobians=jacobians, jacobians_dot=jacobians_dot)
-    return compiled(fns, ("kernels_derivatives.py",))
+    return compiled(fns, __name__)
 
 
 SERIAL, PARALLEL = _drivers()

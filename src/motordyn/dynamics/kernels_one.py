@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from motordyn.dynamics.kernels import compiled
+from motordyn.dynamics.kernels_algebra import compiled
 from motordyn.dynamics.kernels_robot import robot
 from motordyn.dynamics.kernels_simd import BLOCK_JIT, mass_block, rnea_block
 from motordyn.dynamics.kernels_simd_solve import forward_block
@@ -117,8 +117,7 @@ def _drivers():
         return total
 
     return compiled(dict(rnea_state_one=rnea_state_one, mass_state_one=mass_state_one,
-                         forward_state_one=forward_state_one), ("kernels_one.py",),
-                    flags=dict.fromkeys(("rnea_state_one", "mass_state_one", "forward_state_one"), BLOCK_JIT))[0]
+                         forward_state_one=forward_state_one), __name__, BLOCK_JIT)[0]
 
 
 #: the one-state drivers (serial, compiled at first use or loaded from numba's cache)

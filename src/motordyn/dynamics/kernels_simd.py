@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, group_motor, sincos
+from motordyn.dynamics.kernels_algebra import (BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, compiled,
+                                               group_motor, sincos)
 from motordyn.dynamics.kernels_robot import robot
 from motordyn.dynamics.kernels_stream import stream_copy
 
@@ -554,5 +555,5 @@ def _drivers():
                 mass_matrix_one=mass_matrix_one, coriolis_one=coriolis_one)
 
 
-#: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)
-DRIVERS = _drivers()
+#: the compiled drivers, serial (with the one-state ``*_one``) and ``prange``-parallel
+SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from motordyn.dynamics.kernels_algebra import compiled
 from motordyn.dynamics.kernels_robot import robot
 from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, columns_block, composite_block,
                                             dot6_at, kinematics_block, rnea_lanes, subtree_masses)
@@ -192,5 +193,5 @@ def _drivers():
     return dict(forward=forward, mass_solve=mass_solve, forward_one=forward_one, mass_solve_one=mass_solve_one)
 
 
-#: the driver functions (compiled, serial and parallel, by :mod:`motordyn.dynamics.kernels`)
-DRIVERS = _drivers()
+#: the compiled drivers, serial (with the one-state ``*_one``) and ``prange``-parallel
+SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT)
