@@ -43,8 +43,6 @@ def _load(backend, robot):
     _needs(backend)
     name, options = BACKENDS[backend]
     source, kw, scale = ROBOTS[robot]
-    if backend == "mujoco" and source == "spherical_4dof_ball":
-        pytest.skip("MuJoCo reads URDF files; spherical_4dof_ball is built in code")
     dyn = motordyn.load(source, name, **options, **kw)
     return dyn if scale is None else dyn.with_mass_scale(scale)
 
@@ -71,8 +69,11 @@ def _assert_same_robot(copied, dyn):
            (dyn.joint_names, dyn.body_names, dyn.mimic, dyn.source, dyn.floating_base)
 
 
-@pytest.mark.parametrize("robot", list(ROBOTS))
-@pytest.mark.parametrize("backend", list(BACKENDS))
+#: every backend on every robot it can read (MuJoCo reads URDF files: not a robot built in code)
+PAIRS = [(b, r) for b in BACKENDS for r in ROBOTS if not (b == "mujoco" and ROBOTS[r][0] == "spherical_4dof_ball")]
+
+
+@pytest.mark.parametrize("backend, robot", PAIRS)
 def test_pickle_and_deepcopy_round_trip(backend, robot):
     dyn = _load(backend, robot)
     q, v, a = _batch(dyn)
