@@ -15,11 +15,11 @@ import importlib
 from motordyn import algebra
 from motordyn.dynamics.base import Dynamics, SingularMassMatrixError
 from motordyn.dynamics.loading import load
-from motordyn.model.robots import BUNDLED, resolve
+from motordyn.model.robots import BUNDLED, resolve, robots
 from motordyn.model.urdf import RobotModel, URDFError, read_urdf
 
 __all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
-           "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
+           "robots", "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
 __version__ = "0.1.0"
 #: the title of the article motordyn implements, by which the documentation cites it
 ARTICLE = "Newton–Euler modeling and Hamiltonians for robot control in the geometric algebra"

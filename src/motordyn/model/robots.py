@@ -6,10 +6,11 @@ dynamics.
 
 from __future__ import annotations
 
+import difflib
 import os
 from pathlib import Path
 
-__all__ = ["BUNDLED", "BUILT", "resolve", "resolve_with_flag"]
+__all__ = ["BUNDLED", "BUILT", "resolve", "resolve_with_flag", "robots"]
 
 _HERE = Path(__file__).resolve().parent
 #: bundled URDFs: inside the wheel, or the repository's urdf/ in an editable install
@@ -37,6 +38,33 @@ def _erd_entry(name):
                          "and motordyn reads URDF; export it to URDF to load it")
     rel = os.path.join(*parts)
     return (Path(getModelPath(rel)) / rel).resolve(), bool(getattr(L, "free_flyer", False))
+
+
+def robots():
+    """The robot names :func:`motordyn.load` accepts besides a path.
+
+    Returns
+    -------
+    tuple of str
+        The bundled robots (:data:`BUNDLED`, the article's), then every example-robot-data robot
+        described by URDF, sorted (those described by SDF only, such as cassie, are left out).
+
+    Examples
+    --------
+    >>> import motordyn
+    >>> "ur5" in motordyn.robots() and "planar_2dof" in motordyn.robots()
+    True
+    """
+    from example_robot_data.robots_loader import ROBOTS
+    return BUNDLED + tuple(sorted(n for n, L in ROBOTS.items() if L.urdf_filename))
+
+
+def _unknown(s):
+    """The error for a source that is neither a path nor a robot name, with the nearest names."""
+    near = difflib.get_close_matches(s, robots(), n=3, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(map(repr, near))}?" if near else ""
+    return ValueError(f"{s!r}: not a URDF path, a bundled robot {BUNDLED} or an example-robot-data "
+                      f"robot name (motordyn.robots() lists them){hint}")
 
 
 def resolve(source):
@@ -79,6 +107,5 @@ def resolve_with_flag(source):
         return p, False
     found = _erd_entry(s)
     if found is None:
-        raise ValueError(f"{s!r}: not a URDF path, a bundled robot {BUNDLED} "
-                         "or an example-robot-data robot name")
+        raise _unknown(s)
     return found
