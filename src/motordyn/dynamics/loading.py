@@ -8,7 +8,14 @@ function.
 
 from __future__ import annotations
 
+import atexit
+import dataclasses
+import re
+import shutil
+import tempfile
+import threading
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -16,6 +23,28 @@ from motordyn.model.robots import BUILT, resolve_with_flag
 from motordyn.model.urdf import URDFError, read_urdf
 
 __all__ = ["load"]
+
+_TEXT_DIR = []                          # the process's folder for URDF given as text, made on demand
+_TEXT_LOCK = threading.Lock()
+
+
+def _is_urdf_text(source):
+    """Whether ``source`` is URDF text (it starts with ``<``) rather than a name or a path."""
+    return isinstance(source, str) and source.lstrip().startswith("<")
+
+
+def _text_file(text):
+    """``text`` written to a file of this process's temporary folder (removed at exit), and the
+    label that stands for it in errors and in ``dyn.source``: ``<URDF text: robot 'name'>``."""
+    with _TEXT_LOCK:
+        if not _TEXT_DIR:
+            _TEXT_DIR.append(Path(tempfile.mkdtemp(prefix="motordyn-urdf-")))
+            atexit.register(shutil.rmtree, _TEXT_DIR[0], True)
+        f = tempfile.NamedTemporaryFile("w", suffix=".urdf", dir=_TEXT_DIR[0], delete=False, encoding="utf-8")
+    with f:
+        f.write(text)
+    m = re.search(r"<robot\b[^>]*\bname\s*=\s*[\"']([^\"']*)", text)
+    return Path(f.name), f"<URDF text: robot {m.group(1)!r}>" if m else "<URDF text>"
 
 
 def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=True,
@@ -25,7 +54,9 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     Parameters
     ----------
     source : str, Path or RobotDescription
-        See :func:`motordyn.model.robots.resolve`; or a robot built in code (:mod:`motordyn.model.builder`).
+        A robot name (:func:`motordyn.robots`) or a URDF path (:func:`motordyn.model.robots.resolve`);
+        URDF text (a string starting with ``<``), named ``<URDF text: robot 'name'>`` in errors
+        and in ``dyn.source``; or a robot built in code (:mod:`motordyn.model.builder`).
     backend : str
         A registered backend (:func:`motordyn.dynamics.registry.names`): ``"ga"``, the motor-algebra
         recursion on motordyn's own reading of the URDF; ``"pinocchio"``, Pinocchio on the
@@ -65,15 +96,23 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         spec = backends.RobotSpec(source.name, None, source.robot_model(g), source.floating_base, g,
                                   description=source, options=options)
         return make(spec)
-    path, ff = resolve_with_flag(source)
+    if _is_urdf_text(source):                                                 # URDF given as text
+        path, label = _text_file(source)
+        ff = False
+    else:
+        (path, ff), label = resolve_with_flag(source), str(source)
     add_root = bool(ff if floating_base is None else floating_base)
     try:
         model = read_urdf(path, mimic=mimic, gravity=g, floating_base=add_root, strict=strict)
     except URDFError as e:
+        if label != str(source):                      # name the text by its label, not the temporary file
+            e = URDFError(str(e).replace(str(path), label))
         if strict or backend != "pinocchio":
-            raise
+            raise e from None
         warnings.warn(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
                       "mimic joints independent", stacklevel=2)
         model = None
-    spec = backends.RobotSpec(str(source), path, model, add_root, g, options=options)
+    if model is not None and label != str(source):
+        model = dataclasses.replace(model, source=label)   # URDF text: its label, not the temporary file
+    spec = backends.RobotSpec(label, path, model, add_root, g, options=options)
     return make(spec)

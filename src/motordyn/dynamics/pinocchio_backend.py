@@ -125,7 +125,7 @@ class PinocchioDynamics(Dynamics):
 
     @classmethod
     def from_urdf(cls, path, joint_names=None, *, gravity=None, floating_base=False, mimic=None,
-                  body_names=None):
+                  body_names=None, source=None):
         """Pinocchio's ``buildModelFromUrdf`` (independent joints), optionally on a free-flyer root.
 
         Parameters
@@ -137,6 +137,8 @@ class PinocchioDynamics(Dynamics):
             Root joint ``JointModelFreeFlyer`` named ``root_joint``.
         mimic : dict of str → Mimic, optional
         body_names : sequence of str, optional
+        source : str, optional
+            What ``dyn.source`` and errors call the robot (default: ``path``).
 
         Returns
         -------
@@ -150,7 +152,8 @@ class PinocchioDynamics(Dynamics):
                 model = pin.buildModelFromUrdf(str(path))
         if gravity is not None:
             model.gravity.linear = np.asarray(gravity, dtype=float)
-        return cls(model, joint_names, mimic=mimic, body_names=body_names, source=str(path))
+        return cls(model, joint_names, mimic=mimic, body_names=body_names,
+                   source=str(path) if source is None else source)
 
     @property
     def data(self):
@@ -465,4 +468,5 @@ def make(spec):
     if spec.description is not None:
         d = spec.description
         return PinocchioDynamics(d.pinocchio_model(spec.gravity), source=f"<builder {d.name}>")
-    return PinocchioDynamics.from_urdf(spec.path, **spec.reading())
+    source = None if spec.model is None else spec.model.source          # as motordyn's reading names it
+    return PinocchioDynamics.from_urdf(spec.path, source=source, **spec.reading())
