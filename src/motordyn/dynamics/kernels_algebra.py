@@ -80,7 +80,8 @@ _ROOT = Path(__file__).resolve().parents[1]          # the motordyn package
 
 def _path(module):
     path = _ROOT.joinpath(*module.split(".")[1:])
-    return path.with_suffix(".py") if path.with_suffix(".py").is_file() else path / "__init__.py"
+    py = path.with_suffix(".py")
+    return py if py.is_file() else path / "__init__.py"
 
 
 @functools.cache

@@ -96,7 +96,8 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         spec = backends.RobotSpec(source.name, None, source.robot_model(g), source.floating_base, g,
                                   description=source, options=options)
         return make(spec)
-    if _is_urdf_text(source):                                                 # URDF given as text
+    text = _is_urdf_text(source)
+    if text:                                                                  # URDF given as text
         path, label = _text_file(source)
         ff = False
     else:
@@ -105,14 +106,14 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     try:
         model = read_urdf(path, mimic=mimic, gravity=g, floating_base=add_root, strict=strict)
     except URDFError as e:
-        if label != str(source):                      # name the text by its label, not the temporary file
+        if text:                                      # name the text by its label, not the temporary file
             e = URDFError(str(e).replace(str(path), label))
         if strict or backend != "pinocchio":
             raise e from None
         warnings.warn(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
                       "mimic joints independent", stacklevel=2)
         model = None
-    if model is not None and label != str(source):
+    if model is not None and text:
         model = dataclasses.replace(model, source=label)   # URDF text: its label, not the temporary file
     spec = backends.RobotSpec(label, path, model, add_root, g, options=options)
     return make(spec)
