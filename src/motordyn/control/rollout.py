@@ -34,6 +34,7 @@ from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_ener
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
 from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
+from motordyn.dynamics.kernel_cache import first_call
 from motordyn.dynamics.kernels_algebra import CACHE, renamed, source_tag
 from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
 from motordyn.dynamics.kernels_robot import borrowed_robot
@@ -241,7 +242,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
            float(max_velocity), MAX_CONDITION, plant._rb, controller.model._rb, np.empty((0, 8)),
            rec.Q, rec.V, rec.X, rec.U, stop)
     try:
-        bad = _KERNEL(code, *out)
+        bad = first_call(_KERNEL, (code, *out), "rollout")
     except Exception as e:                              # noqa: BLE001 - any compile failure falls back
         if _KERNEL.signatures:
             raise

@@ -26,6 +26,7 @@ from motordyn.dynamics import kernels_simd as KS
 from motordyn.dynamics import kernels_simd_hamilton as KH
 from motordyn.dynamics import kernels_simd_solve as KL
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
+from motordyn.dynamics.kernel_cache import first_call
 from motordyn.dynamics.kernels_stream import STREAM_BYTES
 from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.base import Dynamics, _chunked, writes_into
@@ -192,7 +193,7 @@ class FastGADynamics(GADynamics):
             entry(*args)
             return True
         try:
-            kernel(*args)                             # the first call compiles (or loads the cache)
+            first_call(kernel, args, name)            # compiles, or loads (or repairs) the cache
         except Exception as e:                        # noqa: BLE001 - any compile failure falls back
             _FAILED[name] = repr(e)
             warnings.warn(f"motordyn's compiled kernel {name!r} failed to compile ({e!r}); the numpy "

@@ -55,9 +55,10 @@ def _prime(name, args):
     with _LOCK:
         if name not in _ENTRY:
             from motordyn.dynamics import kernels_one
+            from motordyn.dynamics.kernel_cache import first_call
             kernel = kernels_one.SERIAL[name]
             try:
-                kernel(*args)
+                first_call(kernel, args, name)
                 _ENTRY[name] = kernel.overloads[tuple(kernel.typeof_pyval(a) for a in args)].entry_point
             except Exception as e:                    # noqa: BLE001 - any compile failure falls back
                 _ENTRY[name] = None
