@@ -20,6 +20,20 @@ def test_api_reference_is_current():
         "docs/api.md is stale: run `python -m motordyn.cli.apidoc > docs/api.md`"
 
 
+def test_api_reference_lists_every_public_method_of_dynamics_with_its_signature():
+    """Inherited ones too (the public interface is a mixin of :class:`motordyn.Dynamics`)."""
+    import inspect
+    text = (DOCS / "api.md").read_text()
+    names = [n for n in dir(motordyn.Dynamics) if not n.startswith("_")]
+    assert {"mass_matrix", "inverse_dynamics", "jacobians", "linearize", "hamiltonian_hessian"} <= set(names)
+    for name in names:
+        member = inspect.getattr_static(motordyn.Dynamics, name)
+        if isinstance(member, property) or type(member).__name__ == "cached_property":
+            assert f"#### `Dynamics.{name}`" in text, name
+        elif callable(member):
+            assert f"#### `Dynamics.{name}{inspect.signature(member)}`" in text, name
+
+
 def test_tutorial_runs(tmp_path, monkeypatch):
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)

@@ -49,21 +49,39 @@ def public_objects():
         Public means listed in a module's ``__all__``; for classes, every attribute whose
         name does not start with ``_`` and that the class itself defines.
     """
-    out = []
+    listed = []
     for mod in _modules():
         if mod.__name__ == "motordyn":
             continue
         for name in getattr(mod, "__all__", []):
             obj = getattr(mod, name)
-            if inspect.ismodule(obj) or not (inspect.isclass(obj) or callable(obj)):
-                continue
-            out.append((f"{mod.__name__}.{name}", obj))
-            if inspect.isclass(obj):
-                for attr, member in vars(obj).items():
-                    if attr.startswith("_") or not (callable(member) or isinstance(member, (property, classmethod, staticmethod))):
-                        continue
-                    out.append((f"{mod.__name__}.{name}.{attr}", getattr(obj, attr)))
+            if not inspect.ismodule(obj) and (inspect.isclass(obj) or callable(obj)):
+                listed.append((f"{mod.__name__}.{name}", obj))
+    documented = {obj for _, obj in listed if inspect.isclass(obj)}
+    out = []
+    for qualified, obj in listed:
+        out.append((qualified, obj))
+        if inspect.isclass(obj):
+            out += [(f"{qualified}.{attr}", getattr(obj, attr)) for attr in _members(obj, documented)]
     return out
+
+
+def _members(cls, documented):
+    """The public methods and properties of ``cls``: its own, and those it inherits from
+    motordyn classes that have no section of their own (a mixin such as the public interface
+    of :class:`~motordyn.dynamics.Dynamics`); a documented base lists its own."""
+    elsewhere = set().union(*(set(b.__mro__) for b in cls.__mro__[1:] if b in documented))
+    seen = []
+    for klass in cls.__mro__:
+        if klass is not cls and (klass in elsewhere or not klass.__module__.startswith("motordyn")):
+            continue
+        for attr, member in vars(klass).items():
+            if attr.startswith("_") or attr in seen:
+                continue
+            if callable(member) or isinstance(member, (property, classmethod, staticmethod)) \
+                    or type(member).__name__ == "cached_property":
+                seen.append(attr)
+    return seen
 
 
 def _params(obj):
