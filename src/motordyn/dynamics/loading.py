@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motordyn.model.robot_model import RobotModel
 from motordyn.model.robots import BUILT, resolve_with_flag
 from motordyn.model.urdf import URDFError, read_urdf
 
@@ -53,10 +54,16 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
 
     Parameters
     ----------
-    source : str, Path or RobotDescription
+    source : str, Path, RobotDescription or RobotModel
         A robot name (:func:`motordyn.robots`) or a URDF path (:func:`motordyn.model.robots.resolve`);
         URDF text (a string starting with ``<``), named ``<URDF text: robot 'name'>`` in errors
-        and in ``dyn.source``; or a robot built in code (:mod:`motordyn.model.builder`).
+        and in ``dyn.source``; a robot built in code (:mod:`motordyn.model.builder`); or a
+        :class:`~motordyn.model.robot_model.RobotModel`, motordyn's own reading of a robot
+        (from :func:`~motordyn.model.urdf.read_urdf`, or one you changed with
+        :func:`dataclasses.replace`), loaded as it is by the ``"ga"`` backend only: another
+        backend reads the robot itself, from its file, so that the comparison stays independent.
+        The reading options (``floating_base``, ``mimic``, ``strict``, ``gravity``) are then
+        the model's own and may not be given.
     backend : str
         A registered backend (:func:`motordyn.dynamics.registry.names`): ``"ga"``, the motor-algebra
         recursion on motordyn's own reading of the URDF; ``"pinocchio"``, Pinocchio on the
@@ -89,6 +96,9 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
 
     make = backends.factory(backend)
     options = {} if fast is None else {"fast": bool(fast)}
+    if isinstance(source, RobotModel):                                        # a reading, as it is
+        return make(_model_spec(source, backend, options, floating_base=floating_base, mimic=mimic,
+                                strict=strict, gravity=gravity))
     g = tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
     if isinstance(source, str) and source in BUILT:
         source = getattr(builder, BUILT[source])()
@@ -117,3 +127,24 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         model = dataclasses.replace(model, source=label)   # URDF text: its label, not the temporary file
     spec = backends.RobotSpec(label, path, model, add_root, g, options=options)
     return make(spec)
+
+
+
+def _model_spec(model, backend, options, *, floating_base, mimic, strict, gravity):
+    """The :class:`~motordyn.dynamics.registry.RobotSpec` of a :class:`RobotModel` given to :func:`load`."""
+    from motordyn.dynamics import registry as backends
+
+    if backend != "ga":
+        raise ValueError(f"load(RobotModel) is for backend 'ga' only, not {backend!r}: a RobotModel is "
+                         f"motordyn's own reading of {model.source!r}, and backend {backend!r} reads the "
+                         "robot itself; load the file (or the builder robot) it came from instead")
+    g = tuple(float(x) for x in model.gravity)
+    given = [name for name, ok in (
+        ("floating_base", floating_base is None or bool(floating_base) == model.floating_base),
+        ("mimic", mimic == "couple"), ("strict", strict is True),
+        ("gravity", np.array_equal(np.asarray(gravity, dtype=float).reshape(-1), g))) if not ok]
+    if given:
+        raise ValueError(f"load(RobotModel): {', '.join(given)} cannot change a RobotModel, which was "
+                         f"read with options of its own (floating_base={model.floating_base}, gravity={g}); "
+                         "read the file again with motordyn.model.urdf.read_urdf(...) to change them")
+    return backends.RobotSpec(model.source, None, model, model.floating_base, g, options=options)
