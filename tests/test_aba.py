@@ -126,6 +126,7 @@ def test_forward_dynamics_routes_by_threshold(tmp_path, monkeypatch, fast):
     assert not np.array_equal(aba, chol)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("source", ["chain", "solo12"])
 def test_hamilton_and_mass_solve_take_the_aba_by_threshold(tmp_path, monkeypatch, source):
     """The compiled ``∂H/∂q``, ``q̇ = M⁻¹ p`` and ``M⁻¹ b`` take the ABA's ``M⁻¹ b`` (``v = 0``, no

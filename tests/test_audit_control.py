@@ -103,6 +103,7 @@ def check_eq100(dyn, closed_loop, law=ctl.SlidingMode, seed=13):
         _close(a, closed_loop(L, N, dyn.mass_matrix(q), q, v), 1e-9, "Eq. 100: plant q̈")
 
 
+@pytest.mark.slow
 def test_eq91_corrected_law_gives_the_reaching_law(planar):
     check_eq91(planar, ctl.SlidingMode)
 

@@ -77,6 +77,7 @@ def test_bad_op_is_refused():
         bench.run(ops=("nope",), **{k: v for k, v in TINY.items() if k != "ops"})
 
 
+@pytest.mark.slow
 def test_peak_memory_subprocess():
     m = bench.peak_memory("planar_2dof", "mass_matrix", B=16)
     assert m["B"] == 16 and m["n"] == 2 and m["output_bytes"] == 16 * 2 * 2 * 8

@@ -77,6 +77,7 @@ print(sum("cannot be cached" in str(x.message) for x in w), len(w))
 """
 
 
+@pytest.mark.slow
 def test_no_writable_cache_compiles_in_process_with_one_warning(tmp_path):
     """A copy of the package where numba finds no cache location: in-tree ``__pycache__`` is a
     file (and the tree read-only for a normal user), no ``NUMBA_CACHE_DIR``, ``HOME`` unusable."""

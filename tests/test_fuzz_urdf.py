@@ -42,6 +42,7 @@ def assert_matches_pinocchio(path):
 @given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(1, 6), tree=st.booleans(),
        types=st.sampled_from([("revolute", "continuous", "prismatic"), ALL_TYPES]),
        mimic=st.integers(0, 1))
+@pytest.mark.slow
 def test_random_trees_match_pinocchio(tmp_path, seed, n, tree, types, mimic):
     path = tmp_path / "random.urdf"
     path.write_text(random_urdf(np.random.default_rng(seed), n, tree=tree, joint_types=types,
@@ -103,6 +104,7 @@ MUTATIONS = {"delete-attribute": _delete_attribute, "replace-number": _replace_n
              "drop-element": _drop_element}
 
 
+@pytest.mark.slow
 @settings(max_examples=300, **FUZZ)
 @given(kind=st.sampled_from(sorted(MUTATIONS)), k=st.integers(0, 10 ** 6), g=st.integers(0, 10 ** 6))
 def test_mutations_load_and_match_or_raise_urdf_error(tmp_path, kind, k, g):

@@ -121,7 +121,7 @@ def _final(dyn, q0, v0, integrator, dt, t_final=0.2):
     return tr.q[-1], tr.p[-1]
 
 
-@pytest.mark.parametrize("robot", ["planar_2dof", "spherical_4dof_ball"])
+@pytest.mark.parametrize("robot", ["planar_2dof", pytest.param("spherical_4dof_ball", marks=pytest.mark.slow)])
 def test_order_of_convergence(robot, backend):
     """Error at t = 0.2 s against RK4 at 0.1 ms as dt halves from 4 ms: slope 1 and 2."""
     dyn = load(robot, backend)
@@ -153,12 +153,14 @@ def _bounded(integrator, order, steps):
     return last <= 1.5 * first and max(first, last) <= 0.01 ** order * (1 + H0), (first, last, H0)
 
 
+@pytest.mark.slow
 def test_midpoint_energy_error_stays_bounded_over_1e5_steps():
     """Passive planar arm, dt = 10 ms, 10⁵ steps (1000 s)."""
     ok, numbers = _bounded("midpoint", 2, 100_000)
     assert ok, numbers
 
 
+@pytest.mark.slow
 def test_symplectic_euler_energy_error_stays_bounded_over_1e5_steps():
     ok, numbers = _bounded("symplectic", 1, 100_000)
     assert ok, numbers

@@ -47,6 +47,7 @@ def _tags(root):
     return {m: mod.source_tag(D + m) for m in mods}
 
 
+@pytest.mark.slow
 def test_an_edit_changes_the_digests_of_its_dependents_only(tmp_path):
     root = tmp_path / "motordyn"
     shutil.copytree(KA._ROOT, root, ignore=shutil.ignore_patterns("__pycache__"))

@@ -26,6 +26,7 @@ def cached_figures(monkeypatch, quick_figure):
     return calls
 
 
+@pytest.mark.slow
 def test_reproduce_quick(tmp_path, capsys, cached_figures):
     assert cli.main(["reproduce", "--quick", "--serial", "--out", str(tmp_path)]) == 0
     assert cached_figures == [(script, tmp_path, True) for script, _, _ in FIGURES]
@@ -41,6 +42,7 @@ def test_reproduce_quick(tmp_path, capsys, cached_figures):
     assert "(mujoco-fidelity.md)" in index and all(r in fidelity for r in reproduce.QUICK_FIDELITY)
 
 
+@pytest.mark.slow
 def test_reproduce_resumes_the_benchmark_from_its_log(tmp_path, monkeypatch, cached_figures):
     """Every quick cell already logged: ``run(log=...)`` simulates none and tabulates the log."""
     todo = sweep.cells(seeds=sweep.QUICK_SEEDS, t_final=sweep.QUICK_T_FINAL)

@@ -77,6 +77,7 @@ def test_convergence_order(arm, fine, coords, integrator, order, dts):
     assert 2**order * 0.85 < ratio < 2**order * 1.15, (err, ratio)
 
 
+@pytest.mark.slow
 def test_symplectic_energy_error_is_bounded_and_first_order(arm):
     """Symplectic Euler: no energy drift over 10 s and an O(dt) bound; explicit Euler drifts."""
     def energy_error(integrator, dt):

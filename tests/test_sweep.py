@@ -43,6 +43,7 @@ def test_serial_matches_threads(rows):
     assert _strip(sweep.run(**TINY, executor="serial", progress=False)) == _strip(rows)
 
 
+@pytest.mark.slow
 def test_dask_cluster_matches_process_pool(rows):
     """A real distributed engine: a dask LocalCluster of 2 worker processes, via get_executor()."""
     import distributed                                    # in the [test] extra: never skipped

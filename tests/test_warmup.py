@@ -28,6 +28,7 @@ def test_a_task_compiles_its_serial_and_parallel_drivers(task):
         assert m.SERIAL[task + "_one"].signatures
 
 
+@pytest.mark.slow
 def test_warm_in_a_worker_process():
     seen = []
     res = warmup.warm(1, tasks=("momenta",), progress=lambda t, s: seen.append(t))
