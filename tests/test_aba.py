@@ -18,7 +18,7 @@ pytest.importorskip("numba")
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
 from motordyn.dynamics import ga as ga_module  # noqa: E402
-from motordyn.dynamics.base import Dynamics  # noqa: E402
+from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga import GADynamics  # noqa: E402
 from motordyn.dynamics.ga_aba import aba_applies, articulated_accelerations  # noqa: E402
@@ -230,7 +230,7 @@ def test_massless_subtree_refused(tmp_path, monkeypatch, fast):
 def test_singular_random_robots_refused_as_by_cholesky(tmp_path, monkeypatch, fast, tree, seed):
     """Random robots whose ``M`` is singular everywhere: the ABA route refuses exactly the states
     the one rule refuses (``solve.singular_states``), with its error."""
-    from motordyn.dynamics.solve import singular_states
+    from motordyn.dynamics.contract.solve import singular_states
     monkeypatch.setattr(fast_module, "ABA_MIN_DOF_COMPILED", 1)
     monkeypatch.setattr(ga_module, "ABA_MIN_DOF_NUMPY", 1)
     model = random_robot(tmp_path, tree, seed)
@@ -247,7 +247,7 @@ def test_aba_pivots_are_the_rules_diagonal(tmp_path, monkeypatch, tree, seed):
     is the ABA's: the kernel's pivot range equals it to rounding, and with ``MAX_CONDITION`` set
     between the states' estimates the numpy ABA refuses exactly the states the rule refuses.
     (With the factor taken root first, as before, the two diagonals differ.)"""
-    from motordyn.dynamics import solve
+    from motordyn.dynamics.contract import solve
     model = random_robot(tmp_path, tree, seed)
     ref, fd = GADynamics(model), FastGADynamics(model)
     rng = np.random.default_rng(seed)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import motordyn
-from motordyn.dynamics import registry as backends
-from motordyn.dynamics.conformance import check_backend
+from motordyn.dynamics.contract import registry as backends
+from motordyn.dynamics.contract.conformance import check_backend
 from motordyn.dynamics import Dynamics, NotProvidedError
 
 import example_backend
@@ -167,7 +167,7 @@ def test_mujoco_backend_is_thread_safe_too():
 @pytest.mark.parametrize("theta", [1.0e-6, 1.5e-6, 2.0e-6, 3.0e-6, 1e-3])
 def test_one_singularity_rule_for_every_backend(theta):
     """spherical_4dof near θ1 = 0: every backend refuses exactly the same states (one rule,
-    motordyn.dynamics.solve); before, GA refused θ in (1.10e-6, 2.12e-6) and Pinocchio accepted."""
+    motordyn.dynamics.contract.solve); before, GA refused θ in (1.10e-6, 2.12e-6) and Pinocchio accepted."""
     from motordyn.dynamics import SingularMassMatrixError
     q = np.array([0.3, theta, 0.2, 0.5])
     verdicts = []

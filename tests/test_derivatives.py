@@ -5,7 +5,7 @@ import pytest
 
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf
 from motordyn import load
-from motordyn.dynamics.base import NotProvidedError
+from motordyn.dynamics.contract.base import NotProvidedError
 
 ROBOTS = ["planar_2dof", "spherical_4dof_regularized", "spherical_4dof_ball", "ur5", "panda", "solo12"]
 TOL = 1e-9

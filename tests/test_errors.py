@@ -304,7 +304,7 @@ RULE_ROWS = [(1.0, 1.0), (0.0, 1.0), (-1.0, 1.0), (np.nan, 1.0), (1.0, np.nan), 
 @pytest.mark.parametrize("size", [1, 3, 40])
 def test_refused_any_is_the_diagonal_rule(size):
     """The small-batch path of refused_any (Python floats) and the numpy rule refuse the same states."""
-    from motordyn.dynamics.solve import SMALL_BATCH, diagonal_rule, refused_any
+    from motordyn.dynamics.contract.solve import SMALL_BATCH, diagonal_rule, refused_any
     assert (size > SMALL_BATCH) == (size == 40)
     rng = np.random.default_rng(7)
     for row in RULE_ROWS:

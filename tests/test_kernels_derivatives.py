@@ -117,7 +117,7 @@ def test_load_runs_the_derivative_kernels():
 
 @pytest.mark.parametrize("fast", [True, False])
 def test_singular_mass_matrix_is_refused(fast):
-    """The solves with ``M`` refuse a singular ``M`` by the one rule of dynamics/solve.py."""
+    """The solves with ``M`` refuse a singular ``M`` by the one rule of dynamics/contract/solve.py."""
     dyn = motordyn.load("spherical_4dof", fast=fast)
     q = np.array([[0.3, 0.4, 0.2, 0.5], [0.3, 0.0, 0.2, 0.5]])
     with pytest.raises(motordyn.SingularMassMatrixError, match="batch index 1"):

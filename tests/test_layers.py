@@ -156,7 +156,7 @@ def report():
 # ---------------------------------------------------------------- tests
 def test_the_parser_sees_top_level_and_deferred_imports():
     graph = imports()
-    assert "motordyn.dynamics.base" in graph["motordyn.dynamics.ga"]         # top level
+    assert "motordyn.dynamics.contract.base" in graph["motordyn.dynamics.ga"]         # top level
     assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga_backend"]  # deferred in make()
 
 

@@ -14,7 +14,7 @@ pytest.importorskip("numba")
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
 from motordyn.dynamics.ga import GADynamics  # noqa: E402
-from motordyn.dynamics.inputs import QUATERNION_TOLERANCE  # noqa: E402
+from motordyn.dynamics.contract.inputs import QUATERNION_TOLERANCE  # noqa: E402
 from motordyn.dynamics.kernels_simd import WIDTH  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")

@@ -15,9 +15,10 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast_one, solve  # noqa: E402
+from motordyn.dynamics import fast_one  # noqa: E402
+from motordyn.dynamics.contract import solve  # noqa: E402
 from motordyn.dynamics.fast import KernelFallbackWarning  # noqa: E402
-from motordyn.dynamics.inputs import QUATERNION_TOLERANCE  # noqa: E402
+from motordyn.dynamics.contract.inputs import QUATERNION_TOLERANCE  # noqa: E402
 
 pytestmark = [pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning"),
               pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")]
@@ -169,7 +170,7 @@ def test_lean_call_normalizes_and_refuses_quaternions_as_the_validator(source, o
 
 
 def test_lean_call_reads_the_quaternion_tolerance_at_each_call(monkeypatch):
-    from motordyn.dynamics import inputs
+    from motordyn.dynamics.contract import inputs
     dyn = motordyn.load("solo12")
     q = dyn.random_configuration(np.random.default_rng(5))
     q[3:7] *= 1.0 + 0.5 * QUATERNION_TOLERANCE

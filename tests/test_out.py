@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import motordyn
-import motordyn.dynamics.base as base
+import motordyn.dynamics.contract.base as base
 from motordyn.dynamics import fast as fast_module
 
 KINDS = {"numpy": dict(fast=False), "fast": dict(fast=True), "pinocchio": dict(backend="pinocchio")}

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import motordyn
-from motordyn.dynamics.base import rebuild
+from motordyn.dynamics.contract.base import rebuild
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")
 

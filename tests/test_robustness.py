@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import motordyn
-import motordyn.dynamics.base as base
-from motordyn.dynamics.base import Dynamics, NotProvidedError
+import motordyn.dynamics.contract.base as base
+from motordyn.dynamics.contract.base import Dynamics, NotProvidedError
 
 INERTIA = 'ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"'
 FIXED_ONLY = ('<robot name="f"><link name="a"/><link name="b"><inertial><mass value="1"/>'

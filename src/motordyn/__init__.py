@@ -13,8 +13,8 @@ every term against Pinocchio.
 import importlib
 
 from motordyn import algebra
-from motordyn.dynamics.base import Dynamics, SingularMassMatrixError
-from motordyn.dynamics.loading import load
+from motordyn.dynamics.contract.base import Dynamics, SingularMassMatrixError
+from motordyn.dynamics.contract.loading import load
 from motordyn.model.robots import BUNDLED, resolve, robots
 from motordyn.model.urdf import RobotModel, URDFError, read_urdf
 

@@ -24,8 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from motordyn.dynamics.loading import load
-from motordyn.dynamics.solve import singular_states
+from motordyn.dynamics.contract.loading import load
+from motordyn.dynamics.contract.solve import singular_states
 
 __all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "conditioning", "table"]
 

@@ -19,8 +19,8 @@ from itertools import combinations
 import numpy as np
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, conditioning, random_states, table
-from motordyn.dynamics.base import NotProvidedError
-from motordyn.dynamics.loading import load
+from motordyn.dynamics.contract.base import NotProvidedError
+from motordyn.dynamics.contract.loading import load
 
 __all__ = ["PairRow", "MultiReport", "compare_backends", "multi_reports_json", "TERMS"]
 
@@ -184,7 +184,7 @@ def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, to
     source : str, Path or RobotDescription
         See :func:`motordyn.load`.
     backends : sequence of (str or Dynamics)
-        At least two: registered names (:func:`motordyn.dynamics.registry.names`), or backends
+        At least two: registered names (:func:`motordyn.dynamics.contract.registry.names`), or backends
         already loaded (e.g. with non-default options).  The states are drawn from the first.
     states, seed : int
     tol : float

@@ -16,7 +16,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from motordyn.dynamics import registry
+from motordyn.dynamics.contract import registry
 from motordyn import __version__
 from motordyn.cli._checks import (CannotRun, check_size, floats, integer, number, writable_dir,
                           writable_file)
@@ -38,7 +38,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _backends(text):
     """``--backends``: comma-separated registered backend names, at least two, distinct."""
-    from motordyn.dynamics import registry
+    from motordyn.dynamics.contract import registry
 
     names = tuple(x.strip() for x in text.split(","))
     unknown = [x for x in names if x not in registry.names()]

@@ -13,7 +13,7 @@ from motordyn.analysis import metrics
 from motordyn.control.references import Constant
 from motordyn.control._simargs import check_noise, check_saturation
 from motordyn.control.simulate import simulate
-from motordyn.dynamics.base import all_finite
+from motordyn.dynamics.contract.base import all_finite
 
 __all__ = ["Experiment", "summary"]
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motordyn.dynamics._interface_derivatives import _chart
+from motordyn.dynamics.contract._interface_derivatives import _chart
 
 __all__ = ["Newton", "CONTRACTION", "symplectic_euler", "midpoint"]
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from motordyn.control import _implicit
-from motordyn.dynamics.base import SingularMassMatrixError, all_finite
+from motordyn.dynamics.contract.base import SingularMassMatrixError, all_finite
 
 
 def finite_rows(fn, q, x, width=None):

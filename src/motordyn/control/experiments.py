@@ -39,11 +39,11 @@ import math
 
 import numpy as np
 
-from motordyn.dynamics import registry
+from motordyn.dynamics.contract import registry
 from motordyn.control import controllers as ctl
 from motordyn.control._experiment import Experiment, summary
 from motordyn.control.references import Constant, Sinusoid
-from motordyn.dynamics.loading import load
+from motordyn.dynamics.contract.loading import load
 
 __all__ = ["Experiment", "get", "list_names", "NAMES", "ASSUMPTIONS", "ARTICLE_GAINS", "summary",
            "joint_angles_2dof", "tracking_reference_4dof", "BACKENDS", "bangbang_2dof",
@@ -167,7 +167,7 @@ _PRESET_DOC = """
     Parameters
     ----------
     backend : str
-        A registered backend (:func:`motordyn.dynamics.registry.names`).
+        A registered backend (:func:`motordyn.dynamics.contract.registry.names`).
         Backend of the plant.
     model_backend : str, optional
         Backend of the controller's model (default: ``backend``).
@@ -346,7 +346,7 @@ def get(name, backend="ga", model_backend=None):
     name : str
         One of :data:`NAMES`.
     backend : str
-        A registered backend (:func:`motordyn.dynamics.registry.names`).
+        A registered backend (:func:`motordyn.dynamics.contract.registry.names`).
         Backend of the plant.
     model_backend : str, optional
         Backend of the controller's model (default: ``backend``).

@@ -38,7 +38,7 @@ from motordyn.dynamics.kernel_cache import first_call
 from motordyn.dynamics.kernels_algebra import CACHE, renamed, source_tag
 from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
 from motordyn.dynamics.kernels_robot import borrowed_robot
-from motordyn.dynamics.solve import MAX_CONDITION
+from motordyn.dynamics.contract.solve import MAX_CONDITION
 
 __all__ = ["simulate", "unsupported", "LAWS"]
 

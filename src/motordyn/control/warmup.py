@@ -105,7 +105,7 @@ def warm_task(task):
         _rollout()
         return time.perf_counter() - t0
     from motordyn.dynamics.fast import PARALLEL_BATCH, FastGADynamics
-    from motordyn.dynamics.loading import load
+    from motordyn.dynamics.contract.loading import load
     dyn = load(ROBOT)
     if not isinstance(dyn, FastGADynamics):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")

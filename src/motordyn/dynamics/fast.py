@@ -28,8 +28,8 @@ from motordyn.dynamics import kernels_simd_solve as KL
 from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.kernel_cache import first_call
 from motordyn.dynamics.kernels_stream import STREAM_BYTES
-from motordyn.dynamics.solve import diagonal_rule, refuse, refused_any
-from motordyn.dynamics.base import Dynamics, _chunked, writes_into
+from motordyn.dynamics.contract.solve import diagonal_rule, refuse, refused_any
+from motordyn.dynamics.contract.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga import GADynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
 
@@ -212,7 +212,7 @@ class FastGADynamics(GADynamics):
         return _chunked(lambda *c: term(self, *c), xs, len(xs[0]), self.chunk_states())
 
     def _check(self, q, diag):
-        """Raise, by the one rule of :mod:`motordyn.dynamics.solve`, where the Cholesky diagonal shows a bad M."""
+        """Raise, by the one rule of :mod:`motordyn.dynamics.contract.solve`, where the Cholesky diagonal shows a bad M."""
         if refused_any(diag):
             refuse(q, diagonal_rule(diag[:, 0], diag[:, 1]), self.source)
 

@@ -16,8 +16,8 @@ the argument and says what is wrong.  The lean path calls the driver's compiled 
 without numba's dispatcher (which costs 0.2-0.45 µs a call in typing the arguments): its
 Python checks (an ndarray, not a subclass; float64; the shape; C-contiguous, aligned and
 writable) are exactly the type the entry point was compiled for.  The two bounds, the quaternion tolerance
-(:data:`motordyn.dynamics.inputs.QUATERNION_TOLERANCE`) and the singular-``M`` bound
-(:data:`motordyn.dynamics.solve.MAX_CONDITION`), are read at every call, as the general path does.
+(:data:`motordyn.dynamics.contract.inputs.QUATERNION_TOLERANCE`) and the singular-``M`` bound
+(:data:`motordyn.dynamics.contract.solve.MAX_CONDITION`), are read at every call, as the general path does.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import warnings
 
 import numpy as np
 
-from motordyn.dynamics import inputs, solve
+from motordyn.dynamics.contract import inputs, solve
 
 __all__ = ["lean_call", "KernelFallbackWarning", "HOOKS"]
 
@@ -39,7 +39,7 @@ class KernelFallbackWarning(RuntimeWarning):
     """
 
 
-#: hook attribute of :class:`motordyn.dynamics._interface.PublicInterface` → the term of its lean call
+#: hook attribute of :class:`motordyn.dynamics.contract._interface.PublicInterface` → the term of its lean call
 HOOKS = {"_one_rnea": "rnea", "_one_mass": "mass", "_one_forward": "forward"}
 
 #: driver name → its compiled entry point for the canonical types, or ``None`` where it failed
@@ -88,7 +88,7 @@ def lean_call(dyn, hook):
     """The lean one-state call of ``dyn`` for ``hook`` (a key of :data:`HOOKS`), its driver primed.
 
     :class:`~motordyn.dynamics.fast.FastGADynamics` computes each of its hooks ``_one_rnea(q, v, a)``,
-    ``_one_mass(q)`` and ``_one_forward(q, v, tau)`` (of :class:`motordyn.dynamics._interface.PublicInterface`)
+    ``_one_mass(q)`` and ``_one_forward(q, v, tau)`` (of :class:`motordyn.dynamics.contract._interface.PublicInterface`)
     by this function at its first use, and keeps it.  Each lean call returns the result or ``None``
     (then the general path decides).  The first call of a process primes the driver
     (:func:`_prime`: compiled, or loaded from the cache).  Where the kernels do not make every

@@ -23,7 +23,7 @@ import numpy as np
 
 from motordyn import algebra as ga
 from motordyn.algebra.screws import skew
-from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.contract.base import Dynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
 from motordyn.dynamics.ga_derivatives import GADerivatives
 

@@ -35,10 +35,10 @@ robots with a non-identity ``G`` keep the Cholesky route.
 
 **Singular states.** The pivots ``D_i`` are the blocks of the leaves-first factorization
 ``M = U Uᵀ`` (no fill-in on a tree), and the Cholesky factors of the ``D_i``, taken leaves
-first too, are exactly the diagonal of ``U`` on which :mod:`motordyn.dynamics.solve` states
+first too, are exactly the diagonal of ``U`` on which :mod:`motordyn.dynamics.contract.solve` states
 its one rule.  So the ABA reads the same diagonal as the Cholesky route and refuses the same
 states (up to rounding at the threshold itself).  Where a ``D_i`` is not positive definite or
-the diagonal fails :func:`motordyn.dynamics.solve.diagonal_rule`, the whole batch goes the
+the diagonal fails :func:`motordyn.dynamics.contract.solve.diagonal_rule`, the whole batch goes the
 Cholesky route, which raises the rule's usual error naming the first refused state.
 """
 
@@ -47,7 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from motordyn import algebra as ga
-from motordyn.dynamics.solve import _factor, diagonal_rule
+from motordyn.dynamics.contract.solve import _factor, diagonal_rule
 
 __all__ = ["ABA_MIN_DOF_NUMPY", "ABA_MIN_DOF_COMPILED", "aba_applies", "articulated_accelerations",
            "aba_forward"]
@@ -97,7 +97,7 @@ def articulated_accelerations(dyn, q, v, tau):
         Meaningful where ``bad`` is False.
     bad : ndarray of bool, shape (B,)
         States whose pivots ``D_i`` are not positive definite, or whose Cholesky diagonal
-        (of all ``D_i`` together) fails :func:`~motordyn.dynamics.solve.diagonal_rule`.
+        (of all ``D_i`` together) fails :func:`~motordyn.dynamics.contract.solve.diagonal_rule`.
     """
     _, L, N, _ = dyn._kinematics(q)
     s, s_up = dyn._velocities(L, v)

@@ -12,7 +12,7 @@ __all__ = ["make"]
 
 
 def make(spec):
-    """Registry factory (:mod:`motordyn.dynamics.registry`): the GA backend on motordyn's own reading.
+    """Registry factory (:mod:`motordyn.dynamics.contract.registry`): the GA backend on motordyn's own reading.
 
     ``spec.options["fast"]``: compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`, needs
     numba; every joint type) or the numpy reference; default compiled if numba is installed.

@@ -7,7 +7,7 @@ the identity: column ``c`` is velocity coordinate ``c``).  A one-column joint's 
 ``D_i`` is a number; a ball, planar or floating joint's ``D_i⁻¹`` comes from
 :func:`~motordyn.dynamics.kernels_algebra.cholesky_solve` on the unit vectors.  Each state
 returns the ``(min, max)`` of the Cholesky diagonal of all its pivots (``(0, 1)`` where one is
-not positive definite), for :func:`motordyn.dynamics.solve.diagonal_rule`.  Serial and
+not positive definite), for :func:`motordyn.dynamics.contract.solve.diagonal_rule`.  Serial and
 ``prange``-parallel batch drivers, as in :mod:`motordyn.dynamics.kernels`.
 """
 

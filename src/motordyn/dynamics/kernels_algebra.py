@@ -374,9 +374,9 @@ def cholesky_factor(M, Lc):
     """Leaves-first Cholesky factor ``M = U Uᵀ`` (``U`` upper triangular) into ``Lc``; returns
     ``(min, max)`` of its diagonal.
 
-    The pivots are taken from the last coordinate back, as the rule of :mod:`motordyn.dynamics.solve`
+    The pivots are taken from the last coordinate back, as the rule of :mod:`motordyn.dynamics.contract.solve`
     does: in the tree's order they are the articulated-body pivots ``D_i`` of the ABA.  A
-    non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
+    non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.contract.solve.diagonal_rule`).
     """
     n = M.shape[0]
     zero2(Lc)
@@ -418,7 +418,7 @@ def cholesky_subst(Lc, b, x):
 def cholesky_solve(M, b, x):
     """Solve ``M x = b`` by a Cholesky factor; returns ``(min, max)`` of its diagonal.
 
-    A non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.solve.diagonal_rule`).
+    A non-positive pivot returns ``(0, 1)`` (refused by :func:`motordyn.dynamics.contract.solve.diagonal_rule`).
     """
     n = M.shape[0]
     Lc = np.empty((n, n))

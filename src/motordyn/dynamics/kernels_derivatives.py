@@ -213,7 +213,7 @@ def forward_derivatives1(q, Em, v, tau, rb, dq, dv, Minv):
     """``∂q̈/∂(q, v) = -M⁻¹ ∂τ/∂(q, v)`` at ``a = q̈`` and ``M⁻¹`` (``Dynamics._forward_derivatives``).
 
     ``q̈`` by the forward kernel's Cholesky solve; returns the factor's diagonal range (the
-    caller refuses a bad ``M`` by the rule of :mod:`motordyn.dynamics.solve`).
+    caller refuses a bad ``M`` by the rule of :mod:`motordyn.dynamics.contract.solve`).
     """
     n = tau.shape[0]
     L, h, Io = kinematics(q, Em, rb)

@@ -2,7 +2,7 @@
 
 The lean path of a one-state call (:mod:`motordyn.dynamics.fast_one`) hands its arrays to
 these drivers unconverted, ``(nq,)`` and ``(nv,)``.  Each driver first does, in compiled code,
-what :class:`motordyn.dynamics.inputs.Validator` does for one state in Python:
+what :class:`motordyn.dynamics.contract.inputs.Validator` does for one state in Python:
 
 - the sum of every input entry, which is finite exactly when the Python check's is
   (``math.isfinite(sum(row.tolist()))``: the same left-to-right sum, from ``0.0``);
@@ -16,7 +16,7 @@ its integer array followed by the starts of the quaternion blocks and their coun
 Then it runs the one-lane block of :mod:`motordyn.dynamics.kernels_simd` (or
 :mod:`~motordyn.dynamics.kernels_simd_solve`), the same arithmetic as a batch's row, and
 returns the sum.  Where the sum is not finite, a quaternion is not unit or (``q̈``) the
-Cholesky rule of :mod:`motordyn.dynamics.solve` refuses ``M``, it returns NaN without
+Cholesky rule of :mod:`motordyn.dynamics.contract.solve` refuses ``M``, it returns NaN without
 computing: the caller then takes the general path, whose validation names the argument
 and raises.
 """

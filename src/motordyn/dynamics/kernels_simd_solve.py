@@ -6,7 +6,7 @@ matrix from it, then factors ``M = U Uᵀ`` lane by lane, every lane the same sc
 :func:`motordyn.dynamics.kernels_algebra.cholesky_factor` (pivots from the last coordinate back,
 the articulated-body pivots of the ABA), so that the loops over a block's states vectorize.
 A lane whose pivot is not positive gets the diagonal range ``(0, 1)``, which the rule of
-:mod:`motordyn.dynamics.solve` refuses; its other lanes are unaffected.  Tested equal to the
+:mod:`motordyn.dynamics.contract.solve` refuses; its other lanes are unaffected.  Tested equal to the
 numpy reference (``tests/test_fast.py``), as solves, to 1e-12 × cond(M).
 """
 

@@ -69,7 +69,7 @@ import threading
 
 import numpy as np
 
-from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.contract.base import Dynamics
 from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute
 
 try:
@@ -428,7 +428,7 @@ class MujocoDynamics(Dynamics):
 
 
 def make(spec):
-    """Registry factory (:mod:`motordyn.dynamics.registry`): MuJoCo's own reading of the same URDF.
+    """Registry factory (:mod:`motordyn.dynamics.contract.registry`): MuJoCo's own reading of the same URDF.
 
     Parameters
     ----------

@@ -24,8 +24,8 @@ import warnings
 import numpy as np
 import pinocchio as pin
 
-from motordyn.dynamics.base import Dynamics
-from motordyn.dynamics.solve import refuse, singular_states
+from motordyn.dynamics.contract.base import Dynamics
+from motordyn.dynamics.contract.solve import refuse, singular_states
 from motordyn.model.joints import Continuous, Floating, Planar, Prismatic, Revolute, Spherical
 
 __all__ = ["PinocchioDynamics", "joint_of", "make"]
@@ -455,7 +455,7 @@ def _stencil(cspace, f, q, h=1e-3):
 
 
 def make(spec):
-    """Registry factory (:mod:`motordyn.dynamics.registry`): Pinocchio's own reading of the same robot.
+    """Registry factory (:mod:`motordyn.dynamics.contract.registry`): Pinocchio's own reading of the same robot.
 
     Parameters
     ----------

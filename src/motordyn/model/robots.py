@@ -1,6 +1,6 @@
 """Robot sources: bundled URDFs, example-robot-data names, or a path.
 
-Only where a robot comes from; :func:`motordyn.load` (:mod:`motordyn.dynamics.loading`) builds its
+Only where a robot comes from; :func:`motordyn.load` (:mod:`motordyn.dynamics.contract.loading`) builds its
 dynamics.
 """
 

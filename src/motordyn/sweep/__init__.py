@@ -96,7 +96,7 @@ def _joint_chattering(traj, div):
     two samples).
     """
     from motordyn.analysis.metrics import chattering
-    from motordyn.dynamics.base import all_finite
+    from motordyn.dynamics.contract.base import all_finite
 
     T, B, n = traj.tau.shape
     out = np.full((MAX_JOINTS, B), np.nan)

@@ -2,7 +2,7 @@
 
 :mod:`motordyn.model.robots` says where a robot comes from (a bundled URDF, an example-robot-data
 name, a path, a robot built in code); this module reads it and builds the backend's
-:class:`~motordyn.Dynamics` (:mod:`motordyn.dynamics.registry`).  ``motordyn.load`` is this
+:class:`~motordyn.Dynamics` (:mod:`motordyn.dynamics.contract.registry`).  ``motordyn.load`` is this
 function.
 """
 
@@ -65,7 +65,7 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         The reading options (``floating_base``, ``mimic``, ``strict``, ``gravity``) are then
         the model's own and may not be given.
     backend : str
-        A registered backend (:func:`motordyn.dynamics.registry.names`): ``"ga"``, the motor-algebra
+        A registered backend (:func:`motordyn.dynamics.contract.registry.names`): ``"ga"``, the motor-algebra
         recursion on motordyn's own reading of the URDF; ``"pinocchio"``, Pinocchio on the
         same file.  Every backend uses the same joint order.
     floating_base : bool, optional
@@ -91,7 +91,7 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     -------
     Dynamics
     """
-    from motordyn.dynamics import registry as backends       # (importlib.metadata: on first load only)
+    from motordyn.dynamics.contract import registry as backends       # (importlib.metadata: on first load only)
     from motordyn.model import builder
 
     make = backends.factory(backend)
@@ -131,8 +131,8 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
 
 
 def _model_spec(model, backend, options, *, floating_base, mimic, strict, gravity):
-    """The :class:`~motordyn.dynamics.registry.RobotSpec` of a :class:`RobotModel` given to :func:`load`."""
-    from motordyn.dynamics import registry as backends
+    """The :class:`~motordyn.dynamics.contract.registry.RobotSpec` of a :class:`RobotModel` given to :func:`load`."""
+    from motordyn.dynamics.contract import registry as backends
 
     if backend != "ga":
         raise ValueError(f"load(RobotModel) is for backend 'ga' only, not {backend!r}: a RobotModel is "

@@ -25,7 +25,7 @@ method                    returns                                required?
 
 and declares its optional capabilities in ``capabilities``.  The base derives the rest
 once: the bias ``τ(q, v, 0)``, forward dynamics and ``M⁻¹ p`` by a Cholesky solve that
-refuses a singular ``M`` (:mod:`motordyn.dynamics.solve`), the momenta ``M v``, the energies, the
+refuses a singular ``M`` (:mod:`motordyn.dynamics.contract.solve`), the momenta ``M v``, the energies, the
 Hamiltonian, its gradient (``g - Cᵀv`` on vector-space joints; a backend with Lie-group
 joints provides ``_kinetic_gradient``), ``ṗ = τ + Cᵀv - g``, and the telescoping split.
 A backend may override any derived term with a faster one (``_forward``, ``_momenta``,
@@ -41,10 +41,10 @@ import copyreg
 import numpy as np
 
 from motordyn.model.configuration import ConfigurationSpace
-from motordyn.dynamics.inputs import Validator, all_finite
-from motordyn.dynamics.solve import MAX_CONDITION, SingularMassMatrixError, cholesky_solve
-from motordyn.dynamics._interface import PublicInterface
-from motordyn.dynamics.batch import BatchTerms
+from motordyn.dynamics.contract.inputs import Validator, all_finite
+from motordyn.dynamics.contract.solve import MAX_CONDITION, SingularMassMatrixError, cholesky_solve
+from motordyn.dynamics.contract._interface import PublicInterface
+from motordyn.dynamics.contract.batch import BatchTerms
 
 __all__ = ["Dynamics", "SingularMassMatrixError", "NotProvidedError", "all_finite", "MAX_CONDITION",
            "CAPABILITIES", "CHUNK_BYTES", "STATE_ARRAYS", "writes_into"]
@@ -105,7 +105,7 @@ class Dynamics(PublicInterface, abc.ABC):
     floating_base : bool
     mimic : tuple of str
     backend : str
-        The registry name (:mod:`motordyn.dynamics.registry`).
+        The registry name (:mod:`motordyn.dynamics.contract.registry`).
     capabilities : frozenset of str
     """
 
@@ -189,7 +189,7 @@ class Dynamics(PublicInterface, abc.ABC):
 
     @property
     def batch(self):
-        """Unvalidated batch calls of the contract's terms (:class:`~motordyn.dynamics.batch.BatchTerms`)."""
+        """Unvalidated batch calls of the contract's terms (:class:`~motordyn.dynamics.contract.batch.BatchTerms`)."""
         return BatchTerms(self)
 
     @property
@@ -281,7 +281,7 @@ class Dynamics(PublicInterface, abc.ABC):
         return -Minv @ dq, -Minv @ dv, Minv
 
     def _inverse(self, q, M):
-        """``M⁻¹`` (B, n, n), refusing a singular ``M`` by the one rule (:mod:`motordyn.dynamics.solve`)."""
+        """``M⁻¹`` (B, n, n), refusing a singular ``M`` by the one rule (:mod:`motordyn.dynamics.contract.solve`)."""
         self._solve(q, M, np.zeros(M.shape[:-1]))
         return np.linalg.inv(M) if M.shape[-1] else M.copy()
 

@@ -2,7 +2,7 @@
 
 Derivatives with respect to ``q`` are taken along ``integrate(q, δ)``: in the tangent space, an
 ``nv``-column matrix for any joint type (Pinocchio's convention).  Mixed into
-:class:`~motordyn.dynamics._interface.PublicInterface`.
+:class:`~motordyn.dynamics.contract._interface.PublicInterface`.
 """
 
 from __future__ import annotations

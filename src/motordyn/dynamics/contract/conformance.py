@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motordyn.dynamics.base import NotProvidedError
+from motordyn.dynamics.contract.base import NotProvidedError
 
 __all__ = ["check_backend"]
 

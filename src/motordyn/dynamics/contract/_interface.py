@@ -1,6 +1,6 @@
 """The public methods of :class:`~motordyn.Dynamics`: validation, batching, documentation.
 
-Each public method validates its arguments (:mod:`motordyn.dynamics.inputs`), batches them and
+Each public method validates its arguments (:mod:`motordyn.dynamics.contract.inputs`), batches them and
 calls the backend's private term (:mod:`motordyn.dynamics`); one state in, one state out.
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motordyn.dynamics._interface_derivatives import DerivativeInterface
+from motordyn.dynamics.contract._interface_derivatives import DerivativeInterface
 
 __all__ = ["PublicInterface"]
 
