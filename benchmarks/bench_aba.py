@@ -7,7 +7,7 @@
    n = 8 … 256 (and a finer grid for the crossover): the compiled ABA kernel
    (``kernels_aba``) against the compiled Cholesky route (``kernels_simd_solve``), both called
    through ``FastGADynamics._run`` (no interface overhead), on 1 thread; the numpy ABA
-   (``ga_aba.articulated_accelerations``) against the numpy Cholesky route
+   (``ga.aba.articulated_accelerations``) against the numpy Cholesky route
    (``Dynamics._forward``).  Each cell picks ``B`` so that one call lasts ≥ 0.1 s and keeps
    the best of 3 calls.  Log-log slopes are least-squares fits over n = 8 … 256.
 2. ur5, panda, solo12 at B = 10⁴: the public ``forward_dynamics`` (which takes the ABA from
@@ -36,8 +36,8 @@ import motordyn  # noqa: E402
 from motordyn.bench._measure import _Robot, _robot_specs, _states  # noqa: E402
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
-from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, ABA_MIN_DOF_NUMPY, articulated_accelerations  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, ABA_MIN_DOF_NUMPY, articulated_accelerations  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 MIN_TIME = 0.02 if QUICK else 0.1

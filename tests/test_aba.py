@@ -17,11 +17,11 @@ pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics import ga as ga_module  # noqa: E402
+from motordyn.dynamics.ga import reference as ga_module  # noqa: E402
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
-from motordyn.dynamics.ga_aba import aba_applies, articulated_accelerations  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.aba import aba_applies, articulated_accelerations  # noqa: E402
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf  # noqa: E402
 from motordyn.model.robots import BUNDLED  # noqa: E402
 

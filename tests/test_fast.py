@@ -18,7 +18,7 @@ pytest.importorskip("numba")
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf  # noqa: E402
 
 #: a kernel that falls back to the numpy reference would compare the reference with itself

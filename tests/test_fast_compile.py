@@ -22,9 +22,9 @@ pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics import ga_backend  # noqa: E402
+from motordyn.dynamics.ga import backend as ga_backend  # noqa: E402
 from motordyn.dynamics.fast import FastGADynamics, KernelFallbackWarning  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 
 SRC = Path(fast_module.__file__).resolve().parents[2]
 
@@ -67,7 +67,7 @@ import numpy as np
 with warnings.catch_warnings(record=True) as w:
     import motordyn
     from motordyn.dynamics import kernels_algebra
-    from motordyn.dynamics.ga import GADynamics
+    from motordyn.dynamics.ga.reference import GADynamics
     dyn = motordyn.load("ur5")
     q = np.linspace(-1, 1, 6)
     tau = dyn.inverse_dynamics(q, q, q)

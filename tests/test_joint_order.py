@@ -15,7 +15,7 @@ import pytest
 from example_robot_data.robots_loader import ROBOTS
 
 import motordyn
-from motordyn.dynamics.ga import GADynamics
+from motordyn.dynamics.ga.reference import GADynamics
 from motordyn.dynamics.pinocchio_backend import PinocchioDynamics
 from motordyn.model.joint_order import permutation, reorder_q, reorder_v
 from motordyn.model.robots import resolve_with_flag

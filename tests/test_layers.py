@@ -156,8 +156,8 @@ def report():
 # ---------------------------------------------------------------- tests
 def test_the_parser_sees_top_level_and_deferred_imports():
     graph = imports()
-    assert "motordyn.dynamics.contract.base" in graph["motordyn.dynamics.ga"]         # top level
-    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga_backend"]  # deferred in make()
+    assert "motordyn.dynamics.contract.base" in graph["motordyn.dynamics.ga.reference"]         # top level
+    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga.backend"]  # deferred in make()
 
 
 def test_no_import_cycle():
@@ -184,9 +184,9 @@ def test_nothing_imports_the_command():
 
 def test_a_deliberate_cycle_is_found():
     graph = {k: dict(v) for k, v in imports().items()}
-    graph["motordyn.algebra.motors"]["motordyn.dynamics.ga"] = 1          # algebra → dynamics → algebra
+    graph["motordyn.algebra.motors"]["motordyn.dynamics.ga.reference"] = 1          # algebra → dynamics → algebra
     assert any("motordyn.algebra.motors" in c for c in cycles(graph))
-    assert ("motordyn.algebra.motors", "motordyn.dynamics.ga", 1) in upward(graph)
+    assert ("motordyn.algebra.motors", "motordyn.dynamics.ga.reference", 1) in upward(graph)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.dynamics.contract.inputs import QUATERNION_TOLERANCE  # noqa: E402
 from motordyn.dynamics.kernels_simd import WIDTH  # noqa: E402
 

@@ -88,7 +88,7 @@ def planar():
 
 def _planar_terms(dyn, q):
     """World lines ``L1, L2`` and inertia maps ``N1, N2`` of the arm at ``q`` (via the reference model)."""
-    from motordyn.dynamics.ga import GADynamics
+    from motordyn.dynamics.ga.reference import GADynamics
     _, L, N, _ = GADynamics(dyn.model)._kinematics(q[None])
     return L[0], N[0]
 

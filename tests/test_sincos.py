@@ -13,7 +13,7 @@ import pytest
 numba = pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics.ga import GADynamics  # noqa: E402
+from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.dynamics.kernels_algebra import SINCOS_LIMIT, sincos  # noqa: E402
 from motordyn.dynamics.kernels_simd import BLOCK_JIT, WIDTH  # noqa: E402
 

@@ -2,7 +2,7 @@
 
 Each row compares one term of the GA backend -- the compiled
 :class:`~motordyn.dynamics.fast.FastGADynamics` when numba is installed (every joint type), else the numpy
-reference :class:`~motordyn.dynamics.ga.GADynamics` (``fast=False`` forces it) -- with its
+reference :class:`~motordyn.dynamics.ga.reference.GADynamics` (``fast=False`` forces it) -- with its
 Pinocchio reference (``docs/dynamics.md`` lists which Pinocchio function or identity).
 The error of a term is ``max |ga - ref| / max(1, max |ref|)`` over all states and
 components; it passes when that is at most its tolerance: ``tol`` (default 1e-9), times

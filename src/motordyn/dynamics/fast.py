@@ -1,7 +1,7 @@
 """The GA backend on compiled kernels (:mod:`motordyn.dynamics.kernels`), same interface and results.
 
 :class:`FastGADynamics` replaces the numpy recursion's hot terms by numba kernels of the
-same recursion, for every joint type; the readable :class:`~motordyn.dynamics.ga.GADynamics`
+same recursion, for every joint type; the readable :class:`~motordyn.dynamics.ga.reference.GADynamics`
 stays the source of truth and the two are tested equal to 1e-12 relative.  Batches of at
 least ``PARALLEL_BATCH`` states run on all cores.  Inputs reach the kernels C-contiguous,
 writable and float64, so each driver compiles once.  If a kernel fails to compile, the
@@ -30,8 +30,8 @@ from motordyn.dynamics.kernel_cache import first_call
 from motordyn.dynamics.kernels_stream import STREAM_BYTES
 from motordyn.dynamics.contract.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.contract.base import Dynamics, _chunked, writes_into
-from motordyn.dynamics.ga import GADynamics
-from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
+from motordyn.dynamics.ga.reference import GADynamics
+from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, aba_applies
 
 __all__ = ["FastGADynamics", "KernelFallbackWarning"]
 

@@ -104,7 +104,7 @@ def lean_call(dyn, hook):
     -------
     callable
     """
-    from motordyn.dynamics.ga_aba import ABA_MIN_DOF_COMPILED, aba_applies
+    from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, aba_applies
 
     if hook not in HOOKS:
         raise ValueError(f"hook: expected one of {sorted(HOOKS)}, got {hook!r}")

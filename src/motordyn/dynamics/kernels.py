@@ -1,6 +1,6 @@
 """Compiled (numba) kernels of the motor-algebra recursion, one state at a time.
 
-The same column-based recursion as :mod:`motordyn.dynamics.ga`, the readable reference:
+The same column-based recursion as :mod:`motordyn.dynamics.ga.reference`, the readable reference:
 every body has the columns of its joint (one line for a revolute or prismatic joint,
 three for a ball or planar joint, six for a floating one), moving with it as world lines
 ``L_c = oD_j L_c(0) oD̃_j`` (Eq. 17).  A body's joint motor is ``exp(-½ θ L(0))`` for a

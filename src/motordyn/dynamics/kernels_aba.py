@@ -1,6 +1,6 @@
 """Compiled (numba) world-frame articulated-body algorithm, one state at a time.
 
-The kernel of :mod:`motordyn.dynamics.ga_aba` (the readable reference, with the formulas):
+The kernel of :mod:`motordyn.dynamics.ga.aba` (the readable reference, with the formulas):
 the kinematics and twists of :mod:`motordyn.dynamics.kernels`, the inline algebra of
 :mod:`motordyn.dynamics.kernels_algebra`.  Only for robots without mimic coupling (``G``
 the identity: column ``c`` is velocity coordinate ``c``).  A one-column joint's pivot
@@ -46,7 +46,7 @@ def pivot_inverse(D, k, Dinv):
 
 @njit(**JIT)
 def aba1(q, Em, v, tau, rb, qdd):
-    """``q̈`` by the world-frame ABA (:mod:`motordyn.dynamics.ga_aba`); returns the pivots' diagonal range."""
+    """``q̈`` by the world-frame ABA (:mod:`motordyn.dynamics.ga.aba`); returns the pivots' diagonal range."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = kinematics(q, Em, rb)
     s = twists(columns(v, rb), rb, L)

@@ -1,6 +1,6 @@
 """Compiled (numba) kernels of the analytical derivatives, one state at a time.
 
-The same recursion as :mod:`motordyn.dynamics.ga_derivatives`, the readable reference, and
+The same recursion as :mod:`motordyn.dynamics.ga.derivatives`, the readable reference, and
 the same symbols (``docs/theory.md`` §11).  For every column ``k`` with body ``j = body(k)``,
 parent twist and rate ``s_p``, ``ṡ_p`` and ``e_k = [s_p, L_k]``, the reference sums
 
@@ -85,7 +85,7 @@ def add_B(Bw, f, x, out):
 def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
 
-    ``ga_derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
+    ``ga.derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
     :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.  The subtree
     sums of ``r_ki`` are re-associated: with ``B_i x = N_i [x, s_i] + {x, P_i} + {s_i, N_i x}``
     (:func:`gyroscopic_block`), ``s_i - s_p`` splits off ``-s_p`` and

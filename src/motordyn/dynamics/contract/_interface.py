@@ -127,7 +127,7 @@ class PublicInterface(DerivativeInterface):
 
         The GA backend takes the O(n) world-frame articulated-body algorithm instead from
         ``nv ≥ 56`` (compiled; 32 for the numpy reference) on robots without mimic joints
-        (:mod:`motordyn.dynamics.ga_aba`).
+        (:mod:`motordyn.dynamics.ga.aba`).
 
         Parameters
         ----------

@@ -84,7 +84,7 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     fast : bool, optional
         GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`,
         needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
-        (:class:`~motordyn.dynamics.ga.GADynamics`).  Default: compiled if numba is
+        (:class:`~motordyn.dynamics.ga.reference.GADynamics`).  Default: compiled if numba is
         installed.  Both give the same results to 1e-12.
 
     Returns

@@ -75,7 +75,7 @@ class RobotSpec:
 
 
 #: name → factory; the built-in backends first
-_FACTORIES = {"ga": "motordyn.dynamics.ga_backend:make", "pinocchio": "motordyn.dynamics.pinocchio_backend:make",
+_FACTORIES = {"ga": "motordyn.dynamics.ga.backend:make", "pinocchio": "motordyn.dynamics.pinocchio_backend:make",
               "mujoco": "motordyn.dynamics.mujoco_backend:make"}      # the extra [mujoco]
 
 

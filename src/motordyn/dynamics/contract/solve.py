@@ -7,7 +7,7 @@ bound on cond(M)).  Every backend refuses by this rule, so the same states are r
 everywhere.  The order matters: with the coordinates in the tree's order (parents first),
 eliminating from the last one back makes each pivot block the Schur complement of a body's
 subtree, ``Sᵢᵀ N^A_i Sᵢ``, which is the articulated-body pivot ``Dᵢ`` of the O(n) forward
-dynamics (:mod:`motordyn.dynamics.ga_aba`); so the ABA and the Cholesky route read the same
+dynamics (:mod:`motordyn.dynamics.ga.aba`); so the ABA and the Cholesky route read the same
 diagonal, and refuse the same states.
 """
 

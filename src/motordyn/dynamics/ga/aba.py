@@ -1,7 +1,7 @@
 """O(n) forward dynamics in the motor algebra: the articulated-body algorithm in the world frame.
 
 The readable numpy reference (batch axis ``b`` first, loops over bodies only), with the
-symbols of :mod:`motordyn.dynamics.ga` (world frame, angular-first 6-vectors):
+symbols of :mod:`motordyn.dynamics.ga.reference` (world frame, angular-first 6-vectors):
 
 - ``S_i``  body ``i``'s joint lines ``L_c(q)`` (Eq. 17), its ``k_i`` columns (6 × k_i): one for
   a revolute or prismatic joint, three for a ball or planar joint, six for a floating one
@@ -67,7 +67,7 @@ ABA_MIN_DOF_COMPILED = 56
 
 
 def aba_applies(dyn, min_dof):
-    """Whether ``dyn`` (a :class:`~motordyn.dynamics.ga.GADynamics`) takes the ABA: no mimic coupling, ``nv ≥ min_dof``.
+    """Whether ``dyn`` (a :class:`~motordyn.dynamics.ga.reference.GADynamics`) takes the ABA: no mimic coupling, ``nv ≥ min_dof``.
 
     Parameters
     ----------

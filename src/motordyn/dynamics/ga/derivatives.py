@@ -13,7 +13,7 @@ subtree then move covariantly, up to a few terms fixed by the parent of ``body(k
 and the covariant part drops out of every pairing ``L_c · F_j`` of the subtree, so
 ``∂τ_c/∂q_k = L_c · R_k(body(c))`` with ``R_k`` the subtree sums of ``r_k`` (the backward
 pass), plus ``F_body(k) · [L_c, L_k]`` where ``body(c)`` is a strict ancestor of ``body(k)``.
-Every quantity is in the columns of :class:`~motordyn.dynamics.ga.GADynamics` and is reduced
+Every quantity is in the columns of :class:`~motordyn.dynamics.ga.reference.GADynamics` and is reduced
 by the coupling ``G`` at the end (``Gᵀ X G``).  Mixed into ``GADynamics``.
 """
 

@@ -1,12 +1,12 @@
 """The GA backend's registry factory: the compiled kernels where numba serves, else the numpy reference.
 
-Kept apart from :mod:`motordyn.dynamics.ga` (the numpy recursion) so that the reference never
+Kept apart from :mod:`motordyn.dynamics.ga.reference` (the numpy recursion) so that the reference never
 imports the compiled backend built on it (:mod:`motordyn.dynamics.fast` subclasses it).
 """
 
 from __future__ import annotations
 
-from motordyn.dynamics.ga import GADynamics
+from motordyn.dynamics.ga.reference import GADynamics
 
 __all__ = ["make"]
 
@@ -26,7 +26,7 @@ def make(spec):
     Returns
     -------
     GADynamics
-        :class:`~motordyn.dynamics.fast.FastGADynamics` or the numpy :class:`~motordyn.dynamics.ga.GADynamics`.
+        :class:`~motordyn.dynamics.fast.FastGADynamics` or the numpy :class:`~motordyn.dynamics.ga.reference.GADynamics`.
     """
     import importlib.util
 

@@ -24,8 +24,8 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.algebra.screws import skew
 from motordyn.dynamics.contract.base import Dynamics
-from motordyn.dynamics.ga_aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
-from motordyn.dynamics.ga_derivatives import GADerivatives
+from motordyn.dynamics.ga.aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
+from motordyn.dynamics.ga.derivatives import GADerivatives
 
 __all__ = ["GADynamics"]
 
@@ -195,7 +195,7 @@ class GADynamics(GADerivatives, Dynamics):
         return sd, up
 
     def _forward(self, q, v, tau):
-        """``q̈`` by the world-frame ABA from ``nv ≥ ABA_MIN_DOF_NUMPY`` (:mod:`~motordyn.dynamics.ga_aba`), else by Cholesky."""
+        """``q̈`` by the world-frame ABA from ``nv ≥ ABA_MIN_DOF_NUMPY`` (:mod:`~motordyn.dynamics.ga.aba`), else by Cholesky."""
         if aba_applies(self, ABA_MIN_DOF_NUMPY):
             return aba_forward(self, q, v, tau, super()._forward)
         return super()._forward(q, v, tau)
