@@ -35,7 +35,7 @@ import pinocchio as pin  # noqa: E402
 import motordyn  # noqa: E402
 from motordyn.bench._measure import _Robot, _robot_specs, _states  # noqa: E402
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
-from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
+from motordyn.dynamics.ga.compiled.driver import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, ABA_MIN_DOF_NUMPY, articulated_accelerations  # noqa: E402
 

@@ -18,7 +18,7 @@ row alternate, so a change of load hits both sides of a ratio alike):
 ``--rss``: peak RSS of ``τ``, ``M`` and ``C`` on 10⁶ states of ur5, each in a fresh
 interpreter (``VmHWM`` of ``/proc/self/status``, and ``ru_maxrss``).  ``--asm``: counts the
 packed (``ymm``/``zmm``) and scalar double-precision instructions in the assembly of the
-batch-SIMD drivers (:mod:`motordyn.dynamics.kernels_simd`) against the per-state ``forward``
+batch-SIMD drivers (:mod:`motordyn.dynamics.ga.compiled.kernels_simd`) against the per-state ``forward``
 driver, the evidence that the blocks vectorize across states.
 """
 from __future__ import annotations
@@ -153,8 +153,8 @@ def asm_counts():
     doubles, ``ymm`` 4, ``xmm`` 2) and ``sd`` (one double).
     """
     from numba import njit
-    from motordyn.dynamics.fast import _DRIVERS
-    from motordyn.dynamics.kernels_simd import BLOCK_JIT
+    from motordyn.dynamics.ga.compiled.driver import _DRIVERS
+    from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT
     ga = motordyn.load("ur5")
     x = ga._inputs(q=ga.random_configuration(0, 2), v=np.zeros((2, ga.nv)), a=np.zeros((2, ga.nv)))[0]
     n, ops = ga.nv, re.compile(r"^\s*v(?:add|sub|mul|fn?madd\d*|fn?msub\d*)(pd|sd)\s+(.*)$")

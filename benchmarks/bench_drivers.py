@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from motordyn import load
-from motordyn.dynamics import fast
+from motordyn.dynamics.ga.compiled import driver as fast_driver
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--robots", nargs="+", default=["spherical_4dof_regularized", "ur5"])
@@ -37,7 +37,7 @@ for robot in args.robots:
             d.hamiltonian_gradient(q, v)
         us = {}
         for driver, threshold in (("serial", 10 ** 12), ("parallel", 1)):
-            fast.PARALLEL_BATCH = threshold
+            fast_driver.PARALLEL_BATCH = threshold
             step()                                                   # load or compile
             us[driver] = min(timeit.repeat(step, number=200, repeat=5)) / 200 * 1e6
         print(f"| {robot} | {B} | {us['serial']:.1f} | {us['parallel']:.1f} | "

@@ -16,16 +16,16 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast as fast_module  # noqa: E402
+from motordyn.dynamics.ga.compiled import driver as fast_module  # noqa: E402
 from motordyn.dynamics.ga import reference as ga_module  # noqa: E402
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
-from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
+from motordyn.dynamics.ga.compiled.driver import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.dynamics.ga.aba import aba_applies, articulated_accelerations  # noqa: E402
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf  # noqa: E402
 from motordyn.model.robots import BUNDLED  # noqa: E402
 
-pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
+pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning")
 
 
 @pytest.fixture(autouse=True)

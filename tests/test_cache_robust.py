@@ -3,9 +3,9 @@
 - Two processes that start cold on one empty cache at once (two Dask workers, say) both
   compile, both succeed, and agree to the bit.
 - A cache entry that cannot be read (truncated, or garbage) is recompiled, with one
-  :class:`~motordyn.dynamics.kernel_cache.CacheRepairWarning`, and rewritten: the next
+  :class:`~motordyn.dynamics.ga.compiled.kernel_cache.CacheRepairWarning`, and rewritten: the next
   process loads it without a warning.  Without the repair the kernel would fall back to the
-  numpy reference for good, with a :class:`~motordyn.dynamics.fast.KernelFallbackWarning`.
+  numpy reference for good, with a :class:`~motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning`.
 
 (A cache location that cannot be written is tested in ``tests/test_fast_compile.py``.)
 Every step runs in a fresh process with ``NUMBA_CACHE_DIR`` set to a temporary folder.
@@ -32,12 +32,12 @@ import json, warnings
 import numpy as np
 warnings.simplefilter("always")
 import motordyn
-from motordyn.dynamics import fast
+from motordyn.dynamics.ga.compiled import driver
 dyn = motordyn.load("ur5")
 q = dyn.random_configuration(seed=3, size=100)
 with warnings.catch_warnings(record=True) as w:
     g = dyn.gravity(q)
-print(json.dumps({"g": [x.hex() for x in g.ravel()], "compiled": "rnea" not in fast._FAILED,
+print(json.dumps({"g": [x.hex() for x in g.ravel()], "compiled": "rnea" not in driver._FAILED,
                   "warnings": [[type(x.message).__name__, str(x.message)] for x in w]}))
 """
 

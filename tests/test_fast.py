@@ -16,13 +16,13 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast as fast_module  # noqa: E402
-from motordyn.dynamics.fast import FastGADynamics  # noqa: E402
+from motordyn.dynamics.ga.compiled import driver as fast_module  # noqa: E402
+from motordyn.dynamics.ga.compiled.driver import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf  # noqa: E402
 
 #: a kernel that falls back to the numpy reference would compare the reference with itself
-pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
+pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning")
 
 SOLVES = {"forward_dynamics", "dH_dq", "dH_dp", "velocities", "momentum_rate"}
 TERMS = {
@@ -171,7 +171,7 @@ def test_singular_mass_matrix_is_refused_by_both():
 @pytest.mark.parametrize("source", ["ur5", "panda", "solo12"])
 def test_packed_robot_unpacks_to_the_same_arrays(source):
     """The drivers' two packed arrays (kernels_robot.pack) unpack (robot) to every field of the Robot."""
-    from motordyn.dynamics.kernels_robot import pack, robot
+    from motordyn.dynamics.ga.compiled.kernels_robot import pack, robot
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         rb = motordyn.load(source)._rb

@@ -21,12 +21,14 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast as fast_module  # noqa: E402
+from motordyn.dynamics.ga.compiled import driver as fast_module  # noqa: E402
 from motordyn.dynamics.ga import backend as ga_backend  # noqa: E402
-from motordyn.dynamics.fast import FastGADynamics, KernelFallbackWarning  # noqa: E402
+from motordyn.dynamics.ga.compiled.driver import FastGADynamics, KernelFallbackWarning  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 
-SRC = Path(fast_module.__file__).resolve().parents[2]
+SRC = Path(motordyn.__file__).resolve().parents[1]
+#: the kernels' folder, where numba caches them in the tree
+KERNELS = Path(fast_module.__file__).resolve().parent.relative_to(SRC)
 
 
 def _signatures():
@@ -34,7 +36,7 @@ def _signatures():
     return {(k, i): len(d.signatures) for k, ds in fast_module._DRIVERS.items() for i, d in enumerate(ds)}
 
 
-@pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
+@pytest.mark.filterwarnings("error::motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning")
 def test_read_only_and_strided_inputs_do_not_recompile():
     dyn = motordyn.load("solo12")
     rng = np.random.default_rng(0)
@@ -66,7 +68,7 @@ warnings.simplefilter("always")
 import numpy as np
 with warnings.catch_warnings(record=True) as w:
     import motordyn
-    from motordyn.dynamics import kernels_algebra
+    from motordyn.dynamics.ga.compiled import kernels_algebra
     from motordyn.dynamics.ga.reference import GADynamics
     dyn = motordyn.load("ur5")
     q = np.linspace(-1, 1, 6)
@@ -83,7 +85,7 @@ def test_no_writable_cache_compiles_in_process_with_one_warning(tmp_path):
     file (and the tree read-only for a normal user), no ``NUMBA_CACHE_DIR``, ``HOME`` unusable."""
     pkg = tmp_path / "src"
     shutil.copytree(SRC / "motordyn", pkg / "motordyn", ignore=shutil.ignore_patterns("__pycache__"))
-    (pkg / "motordyn" / "dynamics" / "__pycache__").write_text("not a directory")
+    (pkg / KERNELS / "__pycache__").write_text("not a directory")
     for d, _, files in os.walk(pkg):
         os.chmod(d, 0o555)
         for f in files:
@@ -118,7 +120,7 @@ def test_compile_failure_falls_back_to_reference_with_one_warning(monkeypatch):
     monkeypatch.setitem(fast_module._DRIVERS, "rnea", (_Broken(),) * 3)    # one-state, serial, parallel
     dyn = motordyn.load("ur5")
     q = np.stack([np.linspace(-1, 1, 6)] * 2)        # a batch: the general path (one state, or a batch of
-    with pytest.warns(KernelFallbackWarning, match="'rnea' failed to compile") as rec:   # one: fast_one.py)
+    with pytest.warns(KernelFallbackWarning, match="'rnea' failed to compile") as rec:   # one: driver_one.py)
         tau = dyn.inverse_dynamics(q, q, q)
         tau2 = dyn.inverse_dynamics(q, 2 * q, q)
     assert len(rec) == 1
@@ -134,7 +136,7 @@ def test_compile_failure_falls_back_to_reference_with_one_warning(monkeypatch):
 
 def test_numba_unusable_falls_back_to_reference(monkeypatch):
     monkeypatch.setattr(ga_backend, "_WARNED", set())
-    monkeypatch.setitem(sys.modules, "motordyn.dynamics.fast", None)      # import fails
+    monkeypatch.setitem(sys.modules, "motordyn.dynamics.ga.compiled.driver", None)      # import fails
     with pytest.warns(RuntimeWarning, match="compiled GA kernels are unavailable") as rec:
         a, b = motordyn.load("solo12"), motordyn.load("ur5")
     assert len(rec) == 1

@@ -1,7 +1,7 @@
 """Each module's compiled drivers are cached under a digest of the files they depend on.
 
 numba checks a cached function against its own file only, and the functions a driver calls
-are compiled into it; :func:`motordyn.dynamics.kernels_algebra.compiled` names the drivers by a
+are compiled into it; :func:`motordyn.dynamics.ga.compiled.kernels_algebra.compiled` names the drivers by a
 digest of their module and of every numba module it imports from, transitively.  An edit then
 misses the cache of exactly the drivers whose code it can change.
 """
@@ -14,9 +14,10 @@ import pytest
 
 pytest.importorskip("numba")
 
-from motordyn.dynamics import kernels_algebra as KA  # noqa: E402
+from motordyn.dynamics.ga.compiled import kernels_algebra as KA  # noqa: E402
 
-D = "motordyn.dynamics."
+D = "motordyn.dynamics.ga.compiled."
+KERNELS = ("dynamics", "ga", "compiled")                    # their folder, under the package
 
 
 def names(module):
@@ -34,12 +35,12 @@ def test_dependencies_follow_the_imports():
     assert "kernels_aba.py" not in names(D + "kernels_derivatives")
     rollout = names("motordyn.control.rollout")
     assert {"rollout.py", "_laws_compiled.py", "kernels.py"} <= rollout
-    assert not {"fast.py", "simulate.py", "controllers.py"} & rollout           # no numba there: not followed
+    assert not {"driver.py", "simulate.py", "controllers.py"} & rollout           # no numba there: not followed
 
 
 def _tags(root):
     """The digests of every driver module of a copy of the package at ``root``."""
-    spec = importlib.util.spec_from_file_location("_ka_copy", root / "dynamics" / "kernels_algebra.py")
+    spec = importlib.util.spec_from_file_location("_ka_copy", root.joinpath(*KERNELS, "kernels_algebra.py"))
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     mods = ("kernels", "kernels_simd", "kernels_simd_solve", "kernels_simd_hamilton", "kernels_aba",
@@ -52,12 +53,12 @@ def test_an_edit_changes_the_digests_of_its_dependents_only(tmp_path):
     root = tmp_path / "motordyn"
     shutil.copytree(KA._ROOT, root, ignore=shutil.ignore_patterns("__pycache__"))
     before = _tags(root)
-    f = root / "dynamics" / "kernels_simd_solve.py"
+    f = root.joinpath(*KERNELS, "kernels_simd_solve.py")
     f.write_text(f.read_text() + "\n# an edit\n")
     after = _tags(root)
     changed = {m for m in before if before[m] != after[m]}
     assert changed == {"kernels_simd_solve", "kernels_simd_hamilton", "kernels", "kernels_aba",
                        "kernels_derivatives", "kernels_one"}
-    f = root / "dynamics" / "kernels_derivatives.py"
+    f = root.joinpath(*KERNELS, "kernels_derivatives.py")
     f.write_text(f.read_text() + "\n# an edit\n")
     assert {m for m in after if _tags(root)[m] != after[m]} == {"kernels_derivatives"}

@@ -157,7 +157,7 @@ def report():
 def test_the_parser_sees_top_level_and_deferred_imports():
     graph = imports()
     assert "motordyn.dynamics.contract.base" in graph["motordyn.dynamics.ga.reference"]         # top level
-    assert "motordyn.dynamics.fast" in graph["motordyn.dynamics.ga.backend"]  # deferred in make()
+    assert "motordyn.dynamics.ga.compiled.driver" in graph["motordyn.dynamics.ga.backend"]  # deferred in make()
 
 
 def test_no_import_cycle():

@@ -2,7 +2,7 @@
 
 - the one-state validation fast path accepts, normalizes and refuses exactly as the batch path;
 - a driver, once run, is called at its compiled entry point, with the dispatcher's results;
-- the block drivers of ``τ``, ``M`` and ``C`` (:mod:`motordyn.dynamics.kernels_simd`) equal the
+- the block drivers of ``τ``, ``M`` and ``C`` (:mod:`motordyn.dynamics.ga.compiled.kernels_simd`) equal the
   numpy reference at batch sizes around the block width (partial, full and several blocks).
 """
 
@@ -12,12 +12,12 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast as fast_module  # noqa: E402
+from motordyn.dynamics.ga.compiled import driver as fast_module  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
 from motordyn.dynamics.contract.inputs import QUATERNION_TOLERANCE  # noqa: E402
-from motordyn.dynamics.kernels_simd import WIDTH  # noqa: E402
+from motordyn.dynamics.ga.compiled.kernels_simd import WIDTH  # noqa: E402
 
-pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning")
+pytestmark = pytest.mark.filterwarnings("error::motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning")
 
 
 @pytest.fixture(scope="module")

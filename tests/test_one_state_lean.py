@@ -1,4 +1,4 @@
-"""The lean one-state calls of ``τ``, ``M`` and ``q̈`` (:mod:`motordyn.dynamics.fast_one`).
+"""The lean one-state calls of ``τ``, ``M`` and ``q̈`` (:mod:`motordyn.dynamics.ga.compiled.driver_one`).
 
 - on a plain state they run (the hook is the lean call, not the general path) and give the
   general path's bits;
@@ -15,12 +15,12 @@ import pytest
 pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
-from motordyn.dynamics import fast_one  # noqa: E402
+from motordyn.dynamics.ga.compiled import driver_one  # noqa: E402
 from motordyn.dynamics.contract import solve  # noqa: E402
-from motordyn.dynamics.fast import KernelFallbackWarning  # noqa: E402
+from motordyn.dynamics.ga.compiled.driver import KernelFallbackWarning  # noqa: E402
 from motordyn.dynamics.contract.inputs import QUATERNION_TOLERANCE  # noqa: E402
 
-pytestmark = [pytest.mark.filterwarnings("error::motordyn.dynamics.fast.KernelFallbackWarning"),
+pytestmark = [pytest.mark.filterwarnings("error::motordyn.dynamics.ga.compiled.driver.KernelFallbackWarning"),
               pytest.mark.filterwarnings("ignore:.*mimic joints loaded as independent")]
 
 ROBOTS = ["ur5", "panda", "solo12", "spherical_4dof_ball"]
@@ -42,7 +42,7 @@ def _state(dyn, seed):
 
 
 def _general(dyn, method, args):
-    """The general path's result (validation, batching and the one-state driver of ``fast.py``)."""
+    """The general path's result (validation, batching and the one-state driver of ``driver.py``)."""
     names = TERMS[method][1]
     return dyn._call(getattr(dyn, GENERAL[method]), **dict(zip(names, args)))
 
@@ -197,21 +197,21 @@ def test_lean_forward_dynamics_leaves_a_singular_mass_matrix_to_the_rule(monkeyp
 
 
 def test_lean_forward_dynamics_is_not_installed_where_the_aba_serves(tmp_path):
-    from motordyn.dynamics.fast import ABA_MIN_DOF_COMPILED
+    from motordyn.dynamics.ga.compiled.driver import ABA_MIN_DOF_COMPILED
     from motordyn.model.random_urdf import write_random_urdf
     path = write_random_urdf(tmp_path / "chain.urdf", np.random.default_rng(7), ABA_MIN_DOF_COMPILED,
                              joint_types=("revolute",), name="chain")
     dyn = motordyn.load(path)
     q = dyn.random_configuration(np.random.default_rng(0))
     v = np.ones(dyn.nv)
-    assert dyn._one_forward is fast_one._none and _lean_is_installed(dyn, "inverse_dynamics")
+    assert dyn._one_forward is driver_one._none and _lean_is_installed(dyn, "inverse_dynamics")
     assert dyn._one_forward(q, v, v) is None                           # always the general path
     np.testing.assert_array_equal(dyn.forward_dynamics(q, v, v), _general(dyn, "forward_dynamics", (q, v, v)))
 
 
 def test_lean_calls_from_several_threads(monkeypatch):
     """Threads racing through the first call (the priming) and then calling concurrently."""
-    monkeypatch.setattr(fast_one, "_ENTRY", {})
+    monkeypatch.setattr(driver_one, "_ENTRY", {})
     dyn = motordyn.load("panda")
     states = [_state(dyn, s) for s in range(8)]
     want = [(_general(dyn, "inverse_dynamics", (x["q"], x["v"], x["a"])), _general(dyn, "mass_matrix", (x["q"],)),
@@ -238,11 +238,11 @@ def test_lean_calls_from_several_threads(monkeypatch):
 
 
 def test_a_driver_that_does_not_compile_falls_back(monkeypatch):
-    from motordyn.dynamics import kernels_one
+    from motordyn.dynamics.ga.compiled import kernels_one
 
     def broken(*args):
         raise RuntimeError("no compiler today")
-    monkeypatch.setattr(fast_one, "_ENTRY", {})
+    monkeypatch.setattr(driver_one, "_ENTRY", {})
     monkeypatch.setitem(kernels_one.SERIAL, "mass_state_one", broken)
     dyn = motordyn.load("ur5")
     q = dyn.random_configuration(np.random.default_rng(0))

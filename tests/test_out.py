@@ -4,7 +4,7 @@ import pytest
 
 import motordyn
 import motordyn.dynamics.contract.base as base
-from motordyn.dynamics import fast as fast_module
+from motordyn.dynamics.ga.compiled import driver as fast_module
 
 KINDS = {"numpy": dict(fast=False), "fast": dict(fast=True), "pinocchio": dict(backend="pinocchio")}
 #: the methods that take out=, with their arguments (q, v) → args, and the per-state shape (nv) → shape

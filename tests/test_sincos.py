@@ -1,10 +1,10 @@
 """The branch-free ``sincos`` of the block kernels agrees with libm, and far arguments take libm.
 
-:func:`motordyn.dynamics.kernels_algebra.sincos` replaces ``np.cos``/``np.sin`` in the
-batch-SIMD kinematics (:func:`motordyn.dynamics.kernels_simd.line_motors`) so that the
+:func:`motordyn.dynamics.ga.compiled.kernels_algebra.sincos` replaces ``np.cos``/``np.sin`` in the
+batch-SIMD kinematics (:func:`motordyn.dynamics.ga.compiled.kernels_simd.line_motors`) so that the
 joint motors of a block pack into vector instructions.  Its error against libm is bounded
 here in ulps of libm's value, and a block whose lanes mix ordinary angles with angles beyond
-:data:`~motordyn.dynamics.kernels_algebra.SINCOS_LIMIT` must still equal the numpy reference.
+:data:`~motordyn.dynamics.ga.compiled.kernels_algebra.SINCOS_LIMIT` must still equal the numpy reference.
 """
 
 import numpy as np
@@ -14,8 +14,8 @@ numba = pytest.importorskip("numba")
 
 import motordyn  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
-from motordyn.dynamics.kernels_algebra import SINCOS_LIMIT, sincos  # noqa: E402
-from motordyn.dynamics.kernels_simd import BLOCK_JIT, WIDTH  # noqa: E402
+from motordyn.dynamics.ga.compiled.kernels_algebra import SINCOS_LIMIT, sincos  # noqa: E402
+from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, WIDTH  # noqa: E402
 
 
 @numba.njit(**BLOCK_JIT)

@@ -4,8 +4,8 @@ import pytest
 pytest.importorskip("numba")
 
 from motordyn.cli.main import main  # noqa: E402
-from motordyn.dynamics import (kernels as K, kernels_aba as KA, kernels_derivatives as KD,  # noqa: E402
-                               kernels_simd as KS, kernels_simd_hamilton as KH, kernels_simd_solve as KL)
+from motordyn.dynamics.ga.compiled import (kernels as K, kernels_aba as KA, kernels_derivatives as KD,  # noqa: E402
+                                           kernels_simd as KS, kernels_simd_hamilton as KH, kernels_simd_solve as KL)
 
 MODULES = (K, KA, KD, KS, KH, KL)
 from motordyn.control import warmup  # noqa: E402

@@ -1,7 +1,7 @@
 """The consistency suite: every GA term against Pinocchio at seeded random states.
 
 Each row compares one term of the GA backend -- the compiled
-:class:`~motordyn.dynamics.fast.FastGADynamics` when numba is installed (every joint type), else the numpy
+:class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics` when numba is installed (every joint type), else the numpy
 reference :class:`~motordyn.dynamics.ga.reference.GADynamics` (``fast=False`` forces it) -- with its
 Pinocchio reference (``docs/dynamics.md`` lists which Pinocchio function or identity).
 The error of a term is ``max |ga - ref| / max(1, max |ref|)`` over all states and

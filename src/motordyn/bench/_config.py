@@ -3,7 +3,7 @@
 #: the timed terms, by their ``Dynamics`` method names
 OPS = ("inverse_dynamics", "mass_matrix", "coriolis_matrix", "forward_dynamics",
        "hamiltonian_gradient")
-#: numba batch driver behind each op (``motordyn.dynamics.kernels.SERIAL`` / ``PARALLEL``)
+#: numba batch driver behind each op (``motordyn.dynamics.ga.compiled.kernels.SERIAL`` / ``PARALLEL``)
 KERNEL = {"inverse_dynamics": "rnea", "mass_matrix": "mass_matrix", "coriolis_matrix": "coriolis",
           "forward_dynamics": "forward", "hamiltonian_gradient": "hamilton", "momenta": "momenta"}
 #: ops with a batch function in Pinocchio (``pin.rneaInParallel``, ``pin.abaInParallel``): the

@@ -84,7 +84,7 @@ B, n = a["B"], dyn.n
 rng = np.random.default_rng(0)
 q, v = rng.uniform(-np.pi, np.pi, (2, B, n))
 S = dict(q=q, v=v, a=v, tau=v, p=v)
-from motordyn.dynamics.fast import PARALLEL_BATCH
+from motordyn.dynamics.ga.compiled.driver import PARALLEL_BATCH
 for b in sorted({1, min(B, PARALLEL_BATCH)}):       # load the serial and parallel drivers first
     _measure._ga_call(a["op"], dyn, {k: x[:b] for k, x in S.items()})()
 f = _measure._ga_call(a["op"], dyn, S)
@@ -115,7 +115,7 @@ def peak_memory(source, op, B=MEMORY_BATCH):
     """Peak RSS increase of one batched GA call, measured in a fresh interpreter.
 
     The child loads the robot, draws ``B`` states, calls ``op`` on 1 and
-    ``motordyn.dynamics.fast.PARALLEL_BATCH`` states (so the compiled drivers are loaded), resets its peak-RSS mark (``/proc/self/clear_refs``),
+    ``motordyn.dynamics.ga.compiled.driver.PARALLEL_BATCH`` states (so the compiled drivers are loaded), resets its peak-RSS mark (``/proc/self/clear_refs``),
     notes its current RSS, calls ``op`` on the ``B`` states and reads the peak again.  The
     increase ``peak(after) - RSS(before)`` covers the output, every temporary and numba's
     thread pool.  The peak is ``VmHWM`` of ``/proc/self/status`` when the reset worked;

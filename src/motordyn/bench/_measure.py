@@ -206,7 +206,7 @@ def _threads():
         return 1, math.inf
     import numba
 
-    from motordyn.dynamics.fast import PARALLEL_BATCH
+    from motordyn.dynamics.ga.compiled.driver import PARALLEL_BATCH
     return numba.get_num_threads(), PARALLEL_BATCH
 
 
@@ -228,7 +228,7 @@ def warmup(ops=OPS, source="planar_2dof"):
     """Compile or load from cache every numba driver the benchmark uses, and time it.
 
     Each op is called once with one state (the serial driver) and once with
-    ``motordyn.dynamics.fast.PARALLEL_BATCH`` states (the ``prange`` driver).  The first call of
+    ``motordyn.dynamics.ga.compiled.driver.PARALLEL_BATCH`` states (the ``prange`` driver).  The first call of
     a driver in a process compiles it or loads it from numba's cache: its wall time is
     that cost (a later call of the same size costs microseconds).
 
@@ -253,7 +253,7 @@ def warmup(ops=OPS, source="planar_2dof"):
     if not out["numba"]:
         out.update(total_s=time.perf_counter() - t0, threading_layer=None)
         return out
-    from motordyn.dynamics.fast import _DRIVERS, PARALLEL_BATCH
+    from motordyn.dynamics.ga.compiled.driver import _DRIVERS, PARALLEL_BATCH
     per = {}
     for op in ("momenta",) + tuple(ops):
         row = {}

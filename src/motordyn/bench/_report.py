@@ -222,7 +222,7 @@ def _parallel_note(result):
         return "GA backend: numpy reference recursion (numba not installed)."
     layer, pb = w.get("threading_layer"), w.get("parallel_batch")
     if layer:
-        return (f"GA backend: numba kernels; batches B ≥ {pb} (`motordyn.dynamics.fast.PARALLEL_BATCH`) ran "
+        return (f"GA backend: numba kernels; batches B ≥ {pb} (`motordyn.dynamics.ga.compiled.driver.PARALLEL_BATCH`) ran "
                 f"on numba's `{layer}` threading layer with {w.get('threads')} threads, smaller ones serial.")
     return (f"GA backend: numba kernels; **the B ≥ {pb} (`parallel=True`) drivers ran single-threaded** "
             "(numba's threading layer was never started in this run).")

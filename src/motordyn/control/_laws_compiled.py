@@ -5,7 +5,7 @@ keeps its operations in the same order (``e @ K.T`` is ``Σ_j e_j K_ij``), so th
 compiled rollout (:mod:`motordyn.control.rollout`) reproduces the Python path to rounding.
 Only a :class:`~motordyn.control.references.Constant` reference is transcribed
 (``q̇_d = q̈_d = 0``: the terms in ``q̇_d``, ``q̈_d`` vanish).  The model's terms come from
-the compiled GA kernels (:mod:`motordyn.dynamics.kernels`), never re-derived.  Compiled
+the compiled GA kernels (:mod:`motordyn.dynamics.ga.compiled.kernels`), never re-derived.  Compiled
 without fused multiply-adds, as numpy computes.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from motordyn.dynamics.kernels import coriolis1, energies1, hamilton1, momenta1, rnea1
+from motordyn.dynamics.ga.compiled.kernels import coriolis1, energies1, hamilton1, momenta1, rnea1
 
 #: the laws' codes in the compiled rollout
 BANGBANG, MOMENTUM_PD, SLIDING_MODE, COMPUTED_TORQUE, ISMC, PD_GRAVITY, LQR = range(7)

@@ -33,11 +33,11 @@ from motordyn.control import simulate as sim
 from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
-from motordyn.dynamics.fast import KernelFallbackWarning, FastGADynamics
-from motordyn.dynamics.kernel_cache import first_call
-from motordyn.dynamics.kernels_algebra import CACHE, renamed, source_tag
-from motordyn.dynamics.kernels import hamilton_lane, momenta1, subtree_masses
-from motordyn.dynamics.kernels_robot import borrowed_robot
+from motordyn.dynamics.ga.compiled.driver import KernelFallbackWarning, FastGADynamics
+from motordyn.dynamics.ga.compiled.kernel_cache import first_call
+from motordyn.dynamics.ga.compiled.kernels_algebra import CACHE, renamed, source_tag
+from motordyn.dynamics.ga.compiled.kernels import hamilton_lane, momenta1, subtree_masses
+from motordyn.dynamics.ga.compiled.kernels_robot import borrowed_robot
 from motordyn.dynamics.contract.solve import MAX_CONDITION
 
 __all__ = ["simulate", "unsupported", "LAWS"]

@@ -29,7 +29,7 @@ __all__ = ["TASKS", "warm", "warm_task"]
 TASKS = ("hamiltonian_blocks", "forward_derivatives", "rnea_derivatives", "rollout", "coriolis",
          "jacobians_dot", "jacobians", "gravity_derivative", "hamilton", "forward", "mass_solve", "aba",
          "rnea", "mass_matrix", "momenta", "energies")
-#: the tasks whose term has a lean one-state call (:mod:`motordyn.dynamics.fast_one`), and that call
+#: the tasks whose term has a lean one-state call (:mod:`motordyn.dynamics.ga.compiled.driver_one`), and that call
 #: on one state ``(nq,)``, ``(nv,)``
 LEAN = {"rnea": lambda dyn, q, v: dyn.inverse_dynamics(q, v, v), "mass_matrix": lambda dyn, q, v: dyn.mass_matrix(q),
         "forward": lambda dyn, q, v: dyn.forward_dynamics(q, v, v)}
@@ -44,7 +44,7 @@ ROBOT = "planar_2dof"
 
 
 def _calls(dyn, task, B):
-    """The calls of ``task`` on ``B`` states of ``dyn`` (a :class:`~motordyn.dynamics.fast.FastGADynamics`)."""
+    """The calls of ``task`` on ``B`` states of ``dyn`` (a :class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics`)."""
     rng = np.random.default_rng(0)
     q = dyn.random_configuration(rng, B)
     v = rng.standard_normal((B, dyn.nv))
@@ -104,14 +104,14 @@ def warm_task(task):
     if task == "rollout":
         _rollout()
         return time.perf_counter() - t0
-    from motordyn.dynamics.fast import PARALLEL_BATCH, FastGADynamics
+    from motordyn.dynamics.ga.compiled.driver import PARALLEL_BATCH, FastGADynamics
     from motordyn.dynamics.contract.loading import load
     dyn = load(ROBOT)
     if not isinstance(dyn, FastGADynamics):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")
     for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers
         _calls(dyn, task, B)()
-    if task in LEAN:                                   # and the lean one-state call (fast_one.py)
+    if task in LEAN:                                   # and the lean one-state call (driver_one.py)
         q1 = dyn.random_configuration(np.random.default_rng(0))
         LEAN[task](dyn, q1, np.ones(dyn.nv))
         _BEHIND_LEAN[task](dyn, q1[None], np.ones((1, dyn.nv)))

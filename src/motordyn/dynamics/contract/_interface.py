@@ -24,7 +24,7 @@ class PublicInterface(DerivativeInterface):
     """The methods every :class:`~motordyn.Dynamics` offers, whatever its backend."""
 
     #: lean one-state calls of ``τ``, ``M`` and ``q̈`` that a backend may set on an instance
-    #: (the compiled GA backend does: :mod:`motordyn.dynamics.fast_one`); each takes the
+    #: (the compiled GA backend does: :mod:`motordyn.dynamics.ga.compiled.driver_one`); each takes the
     #: method's arguments and returns the result, or ``None`` for the general path
     #: (:meth:`~motordyn.Dynamics._call`), which then validates, converts and computes
     _one_rnea = _one_mass = _one_forward = staticmethod(_general)

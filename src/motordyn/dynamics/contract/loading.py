@@ -82,7 +82,7 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         Pinocchio's own reader loads.
     gravity : array_like, shape (3,)
     fast : bool, optional
-        GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`,
+        GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics`,
         needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
         (:class:`~motordyn.dynamics.ga.reference.GADynamics`).  Default: compiled if numba is
         installed.  Both give the same results to 1e-12.

@@ -4,6 +4,8 @@
   readable numpy recursion, the specification every other implementation is tested against;
 - :mod:`~motordyn.dynamics.ga.aba` and :mod:`~motordyn.dynamics.ga.derivatives`: its articulated-body
   algorithm and its analytical derivatives;
-- :mod:`~motordyn.dynamics.ga.backend`: the registry factory, which picks the compiled kernels or
-  the reference.
+- :mod:`motordyn.dynamics.ga.compiled`: the same recursion compiled by numba, a layer above the
+  reference (which never imports it);
+- :mod:`~motordyn.dynamics.ga.backend`: the registry factory, above both, which picks the compiled
+  kernels or the reference.
 """

@@ -1,7 +1,7 @@
 """The GA backend's registry factory: the compiled kernels where numba serves, else the numpy reference.
 
 Kept apart from :mod:`motordyn.dynamics.ga.reference` (the numpy recursion) so that the reference never
-imports the compiled backend built on it (:mod:`motordyn.dynamics.fast` subclasses it).
+imports the compiled backend built on it (:mod:`motordyn.dynamics.ga.compiled.driver` subclasses it).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ __all__ = ["make"]
 def make(spec):
     """Registry factory (:mod:`motordyn.dynamics.contract.registry`): the GA backend on motordyn's own reading.
 
-    ``spec.options["fast"]``: compiled kernels (:class:`~motordyn.dynamics.fast.FastGADynamics`, needs
+    ``spec.options["fast"]``: compiled kernels (:class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics`, needs
     numba; every joint type) or the numpy reference; default compiled if numba is installed.
     Where numba is installed but cannot be imported or used, the numpy reference serves
     the robot (one warning).
@@ -26,7 +26,7 @@ def make(spec):
     Returns
     -------
     GADynamics
-        :class:`~motordyn.dynamics.fast.FastGADynamics` or the numpy :class:`~motordyn.dynamics.ga.reference.GADynamics`.
+        :class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics` or the numpy :class:`~motordyn.dynamics.ga.reference.GADynamics`.
     """
     import importlib.util
 
@@ -37,7 +37,7 @@ def make(spec):
         fast = importlib.util.find_spec("numba") is not None
     if fast and spec.model.n_bodies:                # a robot without bodies: nothing to compile
         try:
-            from motordyn.dynamics.fast import FastGADynamics
+            from motordyn.dynamics.ga.compiled.driver import FastGADynamics
         except Exception as e:                      # noqa: BLE001 - a broken numba install
             _warn_numpy_once(e)
         else:

@@ -21,12 +21,12 @@ import numpy as np
 from numba import carray, njit, types
 from numba.extending import intrinsic
 
-from motordyn.dynamics.kernels_algebra import JIT
+from motordyn.dynamics.ga.compiled.kernels_algebra import JIT
 
 __all__ = ["Robot", "borrowed_robot", "pack", "robot"]
 
 #: A robot's constant arrays: ``parent`` (nb,), joint ``kind`` (nb,: a kind of
-#: :mod:`~motordyn.dynamics.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
+#: :mod:`~motordyn.dynamics.ga.compiled.kernels_algebra`), one-line coordinate ``θ_i = jmu_i q[jq_i] + joff_i``
 #: (other joints: coordinates from ``q[jq_i]``, joint frame ``frames[i]``), ``motor`` index into ``Em``,
 #: columns ``cstart`` (nb + 1,) of each body, ``cbody`` (n_cols,), home lines ``screws``
 #: (n_cols, 6), coupling ``v_c = gm_c v[gi_c]``, ``ident`` (G is the identity), body

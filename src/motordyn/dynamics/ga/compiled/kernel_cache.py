@@ -1,7 +1,7 @@
 """The first call of a compiled kernel in a process, and the repair of an unreadable cache entry.
 
 numba compiles a kernel at its first call in a process, or loads it from its on-disk cache
-(:data:`motordyn.dynamics.kernels_algebra.CACHE`).  Several processes may fill one cache at
+(:data:`motordyn.dynamics.ga.compiled.kernels_algebra.CACHE`).  Several processes may fill one cache at
 once: numba writes each entry to a temporary file and renames it into place.  An entry that
 cannot be read (a truncated or corrupted file) makes numba raise while unpickling it;
 :func:`first_call` then drops the entry, recompiles the kernel (which writes a good entry) and
@@ -13,7 +13,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from motordyn.dynamics.kernels_algebra import CACHE
+from motordyn.dynamics.ga.compiled.kernels_algebra import CACHE
 
 __all__ = ["CacheRepairWarning", "first_call"]
 

@@ -1,14 +1,14 @@
 """Compiled (numba) world-frame articulated-body algorithm, one state at a time.
 
 The kernel of :mod:`motordyn.dynamics.ga.aba` (the readable reference, with the formulas):
-the kinematics and twists of :mod:`motordyn.dynamics.kernels`, the inline algebra of
-:mod:`motordyn.dynamics.kernels_algebra`.  Only for robots without mimic coupling (``G``
+the kinematics and twists of :mod:`motordyn.dynamics.ga.compiled.kernels`, the inline algebra of
+:mod:`motordyn.dynamics.ga.compiled.kernels_algebra`.  Only for robots without mimic coupling (``G``
 the identity: column ``c`` is velocity coordinate ``c``).  A one-column joint's pivot
 ``D_i`` is a number; a ball, planar or floating joint's ``D_i⁻¹`` comes from
-:func:`~motordyn.dynamics.kernels_algebra.cholesky_solve` on the unit vectors.  Each state
+:func:`~motordyn.dynamics.ga.compiled.kernels_algebra.cholesky_solve` on the unit vectors.  Each state
 returns the ``(min, max)`` of the Cholesky diagonal of all its pivots (``(0, 1)`` where one is
 not positive definite), for :func:`motordyn.dynamics.contract.solve.diagonal_rule`.  Serial and
-``prange``-parallel batch drivers, as in :mod:`motordyn.dynamics.kernels`.
+``prange``-parallel batch drivers, as in :mod:`motordyn.dynamics.ga.compiled.kernels`.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import columns, kinematics, twists
-from motordyn.dynamics.kernels_algebra import (JIT, compiled, add_into, apply_N, bracket, cholesky_solve,
+from motordyn.dynamics.ga.compiled.kernels import columns, kinematics, twists
+from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, add_into, apply_N, bracket, cholesky_solve,
                                                cobracket_add, dot6, inertia_matrix, matvec6, zero)
-from motordyn.dynamics.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
 
 
 @njit(inline="always", **JIT)

@@ -1,6 +1,6 @@
 """Compiled one-state calls of ``τ``, ``M`` and ``q̈`` that check their own input.
 
-The lean path of a one-state call (:mod:`motordyn.dynamics.fast_one`) hands its arrays to
+The lean path of a one-state call (:mod:`motordyn.dynamics.ga.compiled.driver_one`) hands its arrays to
 these drivers unconverted, ``(nq,)`` and ``(nv,)``.  Each driver first does, in compiled code,
 what :class:`motordyn.dynamics.contract.inputs.Validator` does for one state in Python:
 
@@ -10,11 +10,11 @@ what :class:`motordyn.dynamics.contract.inputs.Validator` does for one state in 
   then the block divided by it, into a copy of ``q`` (the validator's arithmetic, so the
   same bits).
 
-The robot comes packed as for every driver (:func:`motordyn.dynamics.kernels_robot.pack`),
+The robot comes packed as for every driver (:func:`motordyn.dynamics.ga.compiled.kernels_robot.pack`),
 its integer array followed by the starts of the quaternion blocks and their count
 (:func:`packed_one`): each array argument costs its unboxing, which on one state counts.
-Then it runs the one-lane block of :mod:`motordyn.dynamics.kernels_simd` (or
-:mod:`~motordyn.dynamics.kernels_simd_solve`), the same arithmetic as a batch's row, and
+Then it runs the one-lane block of :mod:`motordyn.dynamics.ga.compiled.kernels_simd` (or
+:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`), the same arithmetic as a batch's row, and
 returns the sum.  Where the sum is not finite, a quaternion is not unit or (``q̈``) the
 Cholesky rule of :mod:`motordyn.dynamics.contract.solve` refuses ``M``, it returns NaN without
 computing: the caller then takes the general path, whose validation names the argument
@@ -26,10 +26,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from motordyn.dynamics.kernels_algebra import compiled
-from motordyn.dynamics.kernels_robot import robot
-from motordyn.dynamics.kernels_simd import BLOCK_JIT, mass_block, rnea_block
-from motordyn.dynamics.kernels_simd_solve import forward_block
+from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, mass_block, rnea_block
+from motordyn.dynamics.ga.compiled.kernels_simd_solve import forward_block
 
 
 @njit(inline="always", **BLOCK_JIT)

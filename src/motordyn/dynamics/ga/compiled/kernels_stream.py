@@ -22,7 +22,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from motordyn.dynamics.kernels_algebra import JIT
+from motordyn.dynamics.ga.compiled.kernels_algebra import JIT
 
 #: an output above this many bytes is streamed (:func:`stream_copy`); smaller ones are written
 #: directly, so that they stay in the cache for the caller

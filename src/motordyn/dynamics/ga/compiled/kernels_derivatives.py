@@ -12,8 +12,8 @@ over subtrees (``R_k``), and ``∂τ_c/∂q_k = L_c · R_k,body(c)`` plus, where
 ``R_k`` comes from composite 6x6 maps ``N^c``, ``B^c`` built once per state
 (:func:`dtau_from`): ``O(n)`` 6x6 work and ``O(n²)`` dot products per state.  Column
 matrices are reduced by the coupling at the end (``Gᵀ X G``).  The drivers take the
-:class:`~motordyn.dynamics.kernels.Robot` tuple and come serial and ``prange``-parallel, as
-those of :mod:`motordyn.dynamics.kernels`; every kernel is tested equal to the reference to
+:class:`~motordyn.dynamics.ga.compiled.kernels.Robot` tuple and come serial and ``prange``-parallel, as
+those of :mod:`motordyn.dynamics.ga.compiled.kernels`; every kernel is tested equal to the reference to
 1e-12 relative (``tests/test_kernels_derivatives.py``).
 """
 
@@ -22,13 +22,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels import (body_kinematics, col_matrix, columns, composite,
+from motordyn.dynamics.ga.compiled.kernels import (body_kinematics, col_matrix, columns, composite,
                                        kinematics, mass_from, momenta_sums, ne_state,
                                        reduce_mat, rnea_from, twists)
-from motordyn.dynamics.kernels_algebra import (JIT, compiled, add_into, add_into2, apply_N, bracket,
+from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, add_into, add_into2, apply_N, bracket,
                                                cholesky_factor, cholesky_subst, dot6, gp,
                                                rotation_translation, zero2)
-from motordyn.dynamics.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
 
 
 # ------------------------------------------------------------------ ∂τ/∂q, ∂τ/∂v in columns
@@ -86,7 +86,7 @@ def dtau_from(L, h, Io, s, sd, P, F, base, rb, Xq, Xv, with_v):
     """``Xq[c, k] = ∂τ_c/∂q_k`` and (``with_v``) ``Xv[c, k] = ∂τ_c/∂v_k`` in columns, zeroed before.
 
     ``ga.derivatives.GADerivatives._dtau_col``; ``s, sd, P, F`` from
-    :func:`~motordyn.dynamics.kernels.ne_state` with ``ṡ = base`` at the root.  The subtree
+    :func:`~motordyn.dynamics.ga.compiled.kernels.ne_state` with ``ṡ = base`` at the root.  The subtree
     sums of ``r_ki`` are re-associated: with ``B_i x = N_i [x, s_i] + {x, P_i} + {s_i, N_i x}``
     (:func:`gyroscopic_block`), ``s_i - s_p`` splits off ``-s_p`` and
 

@@ -1,8 +1,8 @@
 """Batch-SIMD driver of Hamilton's equations: ``q̇``, ``∂H/∂q`` and ``ṗ - τ`` on blocks of states.
 
 The recursion of :func:`motordyn.dynamics.ga.reference.GADynamics._hamiltonian_gradient` (the numpy
-reference) on the structure-of-arrays blocks of :mod:`motordyn.dynamics.kernels_simd`: one
-kinematics pass, the leaves-first Cholesky factor of ``M`` (:mod:`motordyn.dynamics.kernels_simd_solve`),
+reference) on the structure-of-arrays blocks of :mod:`motordyn.dynamics.ga.compiled.kernels_simd`: one
+kinematics pass, the leaves-first Cholesky factor of ``M`` (:mod:`motordyn.dynamics.ga.compiled.kernels_simd_solve`),
 ``q̇ = M⁻¹ p`` (Eq. 41), the body twists and momenta, then, column by column,
 
 ``∂H/∂q_c = P^c_j · [L_c, s_λ(j)] - N^c_j(Gr) · L_c`` (Eq. 88) and
@@ -20,12 +20,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import compiled
-from motordyn.dynamics.kernels_robot import robot
-from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, bracket_at, columns_block,
+from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, bracket_at, columns_block,
                                             composite_block, dot6_at, kinematics_block, subtree_masses,
                                             twists_block)
-from motordyn.dynamics.kernels_simd_solve import mass_factor_block, solve_out
+from motordyn.dynamics.ga.compiled.kernels_simd_solve import mass_factor_block, solve_out
 
 JIT = BLOCK_JIT
 
@@ -34,7 +34,7 @@ JIT = BLOCK_JIT
 def hamilton_block(Q, Em, P, rb, mc, b0, nw, given, dq, pd, qd, diag, W):
     """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of states ``b0 …`` into ``dq``, ``pd``, ``qd`` (B, nv); the
     Cholesky diagonal range into ``diag`` (B, 2).  ``given``: ``qd`` holds ``q̇ = M⁻¹ p`` already
-    (from the ABA, :mod:`motordyn.dynamics.kernels_aba`), and neither ``qd`` nor ``diag`` is written."""
+    (from the ABA, :mod:`motordyn.dynamics.ga.compiled.kernels_aba`), and neither ``qd`` nor ``diag`` is written."""
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], qd.shape[1]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)

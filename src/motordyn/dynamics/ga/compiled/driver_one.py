@@ -6,7 +6,7 @@ case of a control loop.  On it the general
 path (:meth:`motordyn.Dynamics._call`) spends more time in Python than the kernel computes:
 validating in Python, batching, finding the driver, allocating.  The lean path checks the
 shapes and types in Python and hands the arrays to a driver of
-:mod:`motordyn.dynamics.kernels_one`, which checks finiteness and the quaternions itself.
+:mod:`motordyn.dynamics.ga.compiled.kernels_one`, which checks finiteness and the quaternions itself.
 
 The checks are those of the general path, and so is the result, bit for bit (the same
 one-lane block).  Where anything is unusual (another type, dtype, layout or shape; a NaN or
@@ -35,7 +35,7 @@ __all__ = ["lean_call", "KernelFallbackWarning", "HOOKS"]
 class KernelFallbackWarning(RuntimeWarning):
     """A compiled kernel could not be compiled; the numpy reference recursion runs instead.
 
-    (Re-exported by :mod:`motordyn.dynamics.fast`, whose kernels raise it too.)
+    (Re-exported by :mod:`motordyn.dynamics.ga.compiled.driver`, whose kernels raise it too.)
     """
 
 
@@ -49,13 +49,13 @@ _LOCK = threading.Lock()
 
 
 def _prime(name, args):
-    """The entry point of the driver ``name`` of :mod:`~motordyn.dynamics.kernels_one`, compiled
+    """The entry point of the driver ``name`` of :mod:`~motordyn.dynamics.ga.compiled.kernels_one`, compiled
     (or loaded from the cache) for the types of ``args``, canonical arrays made for it; ``None``
     where it does not compile."""
     with _LOCK:
         if name not in _ENTRY:
-            from motordyn.dynamics import kernels_one
-            from motordyn.dynamics.kernel_cache import first_call
+            from motordyn.dynamics.ga.compiled import kernels_one
+            from motordyn.dynamics.ga.compiled.kernel_cache import first_call
             kernel = kernels_one.SERIAL[name]
             try:
                 first_call(kernel, args, name)
@@ -69,7 +69,7 @@ def _prime(name, args):
 
 
 def packed_one(dyn):
-    """The packed robot of the one-state drivers (:func:`motordyn.dynamics.kernels_one.packed_one`) of ``dyn``.
+    """The packed robot of the one-state drivers (:func:`motordyn.dynamics.ga.compiled.kernels_one.packed_one`) of ``dyn``.
 
     Parameters
     ----------
@@ -79,7 +79,7 @@ def packed_one(dyn):
     -------
     tuple
     """
-    from motordyn.dynamics import kernels_one
+    from motordyn.dynamics.ga.compiled import kernels_one
 
     return kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], dyn._subtree_sum(dyn.model.mass[None])[0])
 
@@ -87,7 +87,7 @@ def packed_one(dyn):
 def lean_call(dyn, hook):
     """The lean one-state call of ``dyn`` for ``hook`` (a key of :data:`HOOKS`), its driver primed.
 
-    :class:`~motordyn.dynamics.fast.FastGADynamics` computes each of its hooks ``_one_rnea(q, v, a)``,
+    :class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics` computes each of its hooks ``_one_rnea(q, v, a)``,
     ``_one_mass(q)`` and ``_one_forward(q, v, tau)`` (of :class:`motordyn.dynamics.contract._interface.PublicInterface`)
     by this function at its first use, and keeps it.  Each lean call returns the result or ``None``
     (then the general path decides).  The first call of a process primes the driver

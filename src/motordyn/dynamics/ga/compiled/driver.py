@@ -1,4 +1,4 @@
-"""The GA backend on compiled kernels (:mod:`motordyn.dynamics.kernels`), same interface and results.
+"""The GA backend on compiled kernels (:mod:`motordyn.dynamics.ga.compiled.kernels`), same interface and results.
 
 :class:`FastGADynamics` replaces the numpy recursion's hot terms by numba kernels of the
 same recursion, for every joint type; the readable :class:`~motordyn.dynamics.ga.reference.GADynamics`
@@ -17,17 +17,17 @@ from functools import cached_property
 import numpy as np
 
 from motordyn import algebra as ga
-from motordyn.dynamics import kernels as K
-from motordyn.dynamics import kernels_aba as KA
-from motordyn.dynamics import fast_one
-from motordyn.dynamics.fast_one import KernelFallbackWarning
-from motordyn.dynamics import kernels_derivatives as KD
-from motordyn.dynamics import kernels_simd as KS
-from motordyn.dynamics import kernels_simd_hamilton as KH
-from motordyn.dynamics import kernels_simd_solve as KL
-from motordyn.dynamics.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
-from motordyn.dynamics.kernel_cache import first_call
-from motordyn.dynamics.kernels_stream import STREAM_BYTES
+from motordyn.dynamics.ga.compiled import kernels as K
+from motordyn.dynamics.ga.compiled import kernels_aba as KA
+from motordyn.dynamics.ga.compiled import driver_one
+from motordyn.dynamics.ga.compiled.driver_one import KernelFallbackWarning
+from motordyn.dynamics.ga.compiled import kernels_derivatives as KD
+from motordyn.dynamics.ga.compiled import kernels_simd as KS
+from motordyn.dynamics.ga.compiled import kernels_simd_hamilton as KH
+from motordyn.dynamics.ga.compiled import kernels_simd_solve as KL
+from motordyn.dynamics.ga.compiled.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
+from motordyn.dynamics.ga.compiled.kernel_cache import first_call
+from motordyn.dynamics.ga.compiled.kernels_stream import STREAM_BYTES
 from motordyn.dynamics.contract.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.contract.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga.reference import GADynamics
@@ -51,7 +51,7 @@ FRESH_PAGES_BYTES = 32 * 2 ** 20
 _FAILED = {}
 #: driver → its compiled entry point, once it has run in this process (compiled or loaded
 #: from the cache); calling that skips the dispatcher's typing of the arguments (~3 µs, most
-#: of it the :class:`~motordyn.dynamics.kernels.Robot` tuple), exact because :meth:`FastGADynamics._run`
+#: of it the :class:`~motordyn.dynamics.ga.compiled.kernels.Robot` tuple), exact because :meth:`FastGADynamics._run`
 #: always passes the same types (C-contiguous, writable float64 arrays, one ``Robot`` layout)
 _READY = {}
 
@@ -89,7 +89,7 @@ _DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL[name]), m.SERIAL[name], 
 
 
 def _robot(model, col, Gc, Gr):
-    """The model's constant arrays for the kernels (:class:`motordyn.dynamics.kernels.Robot`).
+    """The model's constant arrays for the kernels (:class:`motordyn.dynamics.ga.compiled.kernels.Robot`).
 
     Returns them and the ``(body, joint, q index)`` of the joints whose motors are
     precomputed (types outside :data:`GROUP_KINDS` and :data:`LINE_KINDS`), in their order.
@@ -143,26 +143,26 @@ class FastGADynamics(GADynamics):
         self._pk_free = K.pack(self._rb._replace(Gr=np.zeros(6)))   # the same robot without gravity
         self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
 
-    # ------------------------------------------------------------ the lean one-state calls (fast_one.py)
+    # ------------------------------------------------------------ the lean one-state calls (driver_one.py)
     # Each hook of PublicInterface is computed at its first use and kept in the instance's __dict__
     # (a cached_property): later calls find it there, as fast as an attribute.  Nothing of it is
     # pickled: an unpickled or copied FastGADynamics is rebuilt from its model (Dynamics.__reduce__).
     @cached_property
     def _pk_one(self):
-        """The packed robot of the one-state drivers (:mod:`~motordyn.dynamics.kernels_one`)."""
-        return fast_one.packed_one(self)
+        """The packed robot of the one-state drivers (:mod:`~motordyn.dynamics.ga.compiled.kernels_one`)."""
+        return driver_one.packed_one(self)
 
     @cached_property
     def _one_rnea(self):
-        return fast_one.lean_call(self, "_one_rnea")
+        return driver_one.lean_call(self, "_one_rnea")
 
     @cached_property
     def _one_mass(self):
-        return fast_one.lean_call(self, "_one_mass")
+        return driver_one.lean_call(self, "_one_mass")
 
     @cached_property
     def _one_forward(self):
-        return fast_one.lean_call(self, "_one_forward")
+        return driver_one.lean_call(self, "_one_forward")
 
     # ------------------------------------------------------------ calling the kernels
     def _motors(self, q):

@@ -1,9 +1,9 @@
 """Batch-SIMD forward dynamics and ``M⁻¹ b``: the bias, ``M`` and the leaves-first Cholesky solve on
-blocks of states, structure of arrays, as in :mod:`motordyn.dynamics.kernels_simd`.
+blocks of states, structure of arrays, as in :mod:`motordyn.dynamics.ga.compiled.kernels_simd`.
 
 One block runs the kinematics once, the recursion of ``τ(q, v, 0)`` (the bias) and the mass
 matrix from it, then factors ``M = U Uᵀ`` lane by lane, every lane the same scalar formula of
-:func:`motordyn.dynamics.kernels_algebra.cholesky_factor` (pivots from the last coordinate back,
+:func:`motordyn.dynamics.ga.compiled.kernels_algebra.cholesky_factor` (pivots from the last coordinate back,
 the articulated-body pivots of the ABA), so that the loops over a block's states vectorize.
 A lane whose pivot is not positive gets the diagonal range ``(0, 1)``, which the rule of
 :mod:`motordyn.dynamics.contract.solve` refuses; its other lanes are unaffected.  Tested equal to the
@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import compiled
-from motordyn.dynamics.kernels_robot import robot
-from motordyn.dynamics.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, columns_block, composite_block,
+from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, columns_block, composite_block,
                                             dot6_at, kinematics_block, rnea_lanes, subtree_masses)
 
 JIT = BLOCK_JIT

@@ -1,16 +1,16 @@
-"""Batch-SIMD drivers of ``τ``, ``M`` and the Coriolis matrix: the recursion of :mod:`motordyn.dynamics.kernels` on
+"""Batch-SIMD drivers of ``τ``, ``M`` and the Coriolis matrix: the recursion of :mod:`motordyn.dynamics.ga.compiled.kernels` on
 blocks of states, structure of arrays, the state the innermost, contiguous axis.
 
 A block of up to :data:`WIDTH` states is copied in as ``(k, W)`` arrays; every step of the
 recursion is then a loop over the block's states of the same scalar formula (the ``*_at``
 functions below, one lane ``w`` each), which the compiler turns into packed vector
 instructions over states (``benchmarks/bench_batch_api.py`` greps the assembly).  The
-formulas are those of :mod:`motordyn.dynamics.kernels_algebra` (Eqs. 7-21 of the article).
+formulas are those of :mod:`motordyn.dynamics.ga.compiled.kernels_algebra` (Eqs. 7-21 of the article).
 The joint motors are packed over the states too: of line joints with a branch-free ``sincos``
 (:func:`line_motors`), of floating and ball joints by :func:`quaternion_motors`; those of
 planar and precomputed joints are built per state (one or a few joints a robot).  ``M`` is
 computed with the root at the identity (:func:`mass_block`), and an ``M`` larger than the caches
-is streamed out (:mod:`motordyn.dynamics.kernels_stream`).
+is streamed out (:mod:`motordyn.dynamics.ga.compiled.kernels_stream`).
 Tested equal to the numpy reference to 1e-12 (``tests/test_fast.py``).
 """
 
@@ -19,12 +19,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import (BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, compiled,
+from motordyn.dynamics.ga.compiled.kernels_algebra import (BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, compiled,
                                                group_motor, sincos)
-from motordyn.dynamics.kernels_robot import robot
-from motordyn.dynamics.kernels_stream import stream_copy
+from motordyn.dynamics.ga.compiled.kernels_robot import robot
+from motordyn.dynamics.ga.compiled.kernels_stream import stream_copy
 
-#: compile options of the block drivers (:mod:`motordyn.dynamics.kernels` compiles them so; the
+#: compile options of the block drivers (:mod:`motordyn.dynamics.ga.compiled.kernels` compiles them so; the
 #: inlined functions below take the flags of the driver they are inlined into): strict IEEE
 #: arithmetic, no fused multiply-adds either, so that a vectorized lane and the loop's scalar
 #: remainder round alike and a state's result does not depend on its place in the batch
@@ -155,7 +155,7 @@ def line_motors(kind, L0, mu, off, iq, Q, b0, nw, E, X, W):
     """``E = exp(-½ θ L0) = cos ½θ - sin ½θ L0`` (turn) or ``1 - ½θ L0`` (slide), Eq. 9, of the
     lanes' ``θ = mu q[iq] + off``; ``X`` (3, W) scratch (unused for one state, ``W = 1``).
 
-    :func:`~motordyn.dynamics.kernels_algebra.sincos` packs over the lanes (libm for a lane
+    :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.sincos` packs over the lanes (libm for a lane
     beyond its limit) when its argument and results are contiguous scratch of their own: read
     from ``Q`` or written into ``E`` in the same loop, it stayed scalar.
     """
@@ -193,7 +193,7 @@ def quaternion_motors(kind, F, k, Q, b0, nw, E, Y):
     """``E = F T(t) R(quat) F̃`` of a floating joint (``t = q[k:k+3]``, quaternion ``q[k+3:k+7]``)
     or a ball joint (quaternion ``q[k:k+4]``, ``T = 1``), every lane; ``Y`` (3, 8, W) scratch.
 
-    The products of :func:`~motordyn.dynamics.kernels_algebra.group_motor`, in its order (so its
+    The products of :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.group_motor`, in its order (so its
     bits), packed over the lanes: the coordinates are first copied into scratch of their own.
     """
     T, Rq, C = Y[0], Y[1], Y[2]
@@ -296,7 +296,7 @@ def twists_block(L, vc, rb, nw, s):
 
 @njit(inline="always", **JIT)
 def rnea_block(Q, Em, V, A, rb, b0, nw, out, W):
-    """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.kernels.rnea_from`)."""
+    """``τ`` of states ``b0 … b0 + nw`` into ``out`` (B, nv) (:func:`motordyn.dynamics.ga.compiled.kernels.rnea_from`)."""
     nb, nc = rb.parent.shape[0], rb.cbody.shape[0]
     L, h, Io = np.empty((nc, 6, W)), np.empty((nb, 3, W)), np.empty((nb, 3, 3, W))
     kinematics_block(Q, Em, rb, b0, nw, L, h, Io, W, False)
@@ -355,7 +355,7 @@ def rnea_lanes(L, h, Io, vc, ac, rb, nw, t, W):
 
 @njit(inline="always", **JIT)
 def mass_block(Q, Em, rb, mc, b0, nw, out, stream, W):
-    """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.kernels.mass_from`).
+    """``M`` of states ``b0 …`` into ``out`` (B, nv, nv) (:func:`motordyn.dynamics.ga.compiled.kernels.mass_from`).
 
     ``M_ab = L_a · N^c L_b`` is invariant under one rigid motion of every line and inertia of a
     tree, and the root's joint motion is one (every line of the root moves with it); a pair
@@ -363,7 +363,7 @@ def mass_block(Q, Em, rb, mc, b0, nw, out, stream, W):
     :func:`kinematics_block`; ``docs/theory.md``, "M in the root's frame").  ``mc`` are the
     subtree masses (constant); the composite first moments and inertias are summed here, per
     state.  ``stream``: the block's matrices are built
-    in scratch of their own and streamed out (:func:`~motordyn.dynamics.kernels_stream.stream_copy`,
+    in scratch of their own and streamed out (:func:`~motordyn.dynamics.ga.compiled.kernels_stream.stream_copy`,
     an output larger than the caches); else written into ``out``, zeroed first.
     """
     nb, nc, n = rb.parent.shape[0], rb.cbody.shape[0], out.shape[1]

@@ -10,11 +10,11 @@ frame at home), computed here for ball, floating and planar joints and given pre
 velocities are ``v_c = G v`` with ``G`` one nonzero per row (``v_c = g_c v_{k_c}``, mimic
 joints) and joint-space terms are reduced by it (``τ = Gᵀ τ_col``, ``M = Gᵀ M_col G``).
 The robot's constant arrays travel as one :class:`Robot` tuple (packed in two arrays for
-the drivers, :mod:`motordyn.dynamics.kernels_robot`).  Every kernel is tested equal to the
+the drivers, :mod:`motordyn.dynamics.ga.compiled.kernels_robot`).  Every kernel is tested equal to the
 reference to 1e-12 relative.  Batch drivers come twice: serial (small batches, low latency)
 and ``prange``-parallel; those of ``τ``, ``M``, ``C``, ``q̈``, ``M⁻¹ b`` and Hamilton's equations run
-the recursion on blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.kernels_simd`,
-:mod:`~motordyn.dynamics.kernels_simd_solve`, :mod:`~motordyn.dynamics.kernels_simd_hamilton`),
+the recursion on blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.ga.compiled.kernels_simd`,
+:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`, :mod:`~motordyn.dynamics.ga.compiled.kernels_simd_hamilton`),
 and have a one-state variant (``*_one``) whose scratch is one state wide.
 """
 
@@ -23,14 +23,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.kernels_algebra import (JIT, compiled, MOTOR, SLIDE, TURN, add_into, add_into2,
+from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, MOTOR, SLIDE, TURN, add_into, add_into2,
                                                apply_N, bracket, cobracket_add,
                                                copy_into, dot6, gp, group_motor,
                                                line_motor, moved_inertia, moved_line,
                                                rotation_translation, zero, zero2)
-from motordyn.dynamics.kernels_simd import BLOCK_JIT, coriolis_block, rnea_block, subtree_masses
-from motordyn.dynamics.kernels_simd_hamilton import hamilton_block
-from motordyn.dynamics.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported
+from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, coriolis_block, rnea_block, subtree_masses
+from motordyn.dynamics.ga.compiled.kernels_simd_hamilton import hamilton_block
+from motordyn.dynamics.ga.compiled.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported
 
 # ------------------------------------------------------------------ kinematics, columns
 @njit(inline="always", **JIT)
@@ -229,7 +229,7 @@ def hamilton_lane(q, Em, p, rb, mc, diag, dq, pd, qd):
 
 @njit(**BLOCK_JIT)
 def hamilton1(q, Em, p, rb, dq, pd, qd):
-    """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of one state (:mod:`~motordyn.dynamics.kernels_simd_hamilton`, one
+    """``∂H/∂q``, ``ṗ - τ`` and ``q̇`` of one state (:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_hamilton`, one
     lane: bit for bit the batch drivers' result); returns the Cholesky diagonal range ``(lo, hi)``."""
     return hamilton_lane(q, Em, p, rb, subtree_masses(rb), np.empty((1, 2)), dq, pd, qd)
 

@@ -1,4 +1,4 @@
-"""Small algebra of the compiled kernels (:mod:`motordyn.dynamics.kernels`), one state at a time.
+"""Small algebra of the compiled kernels (:mod:`motordyn.dynamics.ga.compiled.kernels`), one state at a time.
 
 Motors are 8-arrays ``[1, e23, e31, e12, e41, e42, e43, I]``, lines and twists 6-vectors
 (angular-first), a body inertia is ``(m, h = m c, I_o)`` so that
@@ -75,7 +75,7 @@ def source_tag(module):
     return h.hexdigest()[:12]
 
 
-_ROOT = Path(__file__).resolve().parents[1]          # the motordyn package
+_ROOT = Path(__file__).resolve().parents[3]          # the motordyn package (this is dynamics/ga/compiled/)
 
 
 def _path(module):
@@ -203,7 +203,7 @@ def sincos(x):
     Measured against libm on 10⁶ uniform ``x`` in ±4 (±10⁴): within 1 (2) ulp, absolute error at
     most 1.1e-16, and equal to libm in 87 % (83 %) of them.  Beyond the limit the reduction loses
     accuracy: a caller checks ``|x|`` and takes libm there
-    (:func:`motordyn.dynamics.kernels_simd.line_motors`).
+    (:func:`motordyn.dynamics.ga.compiled.kernels_simd.line_motors`).
     """
     n = np.floor(x * 0.636619772367581382433 + 0.5)             # x · 2/π, rounded
     r = (((x - n * _PIO2[0]) - n * _PIO2[1]) - n * _PIO2[2]) - n * _PIO2[3]
