@@ -3,7 +3,7 @@ example-robot-data URDF robot, and what MuJoCo's importer changed where the read
 
 Usage: ``python comparisons/mujoco_fidelity.py [--states N] [--out docs/mujoco-fidelity.md]``
 (needs ``pip install 'motordyn[mujoco]'``).  A robot MuJoCo refuses under the faithful settings
-(:data:`motordyn.dynamics.mujoco_backend.COMPILER`) because an inertia violates the triangle
+(:data:`motordyn.dynamics.backends.mujoco.COMPILER`) because an inertia violates the triangle
 inequality is checked a second time with ``balanceinertia=True``, and the table shows by how
 much that balanced reading differs from the file's.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 from example_robot_data.robots_loader import ROBOTS
 
 from motordyn.analysis.crosscheck import compare_backends
-from motordyn.dynamics.mujoco_backend import MujocoDynamics
+from motordyn.dynamics.backends.mujoco import MujocoDynamics
 from motordyn import load
 from motordyn.model.robots import resolve_with_flag
 
@@ -66,7 +66,7 @@ def render(rows, states):
              "compares each pair to 1e-9 relative (`× cond(M)` for the solve terms). MuJoCo reads the file with",
              "`fusestatic=\"false\"`, `inertiafromgeom=\"false\"`, `balanceinertia=\"false\"`, `boundmass` =",
              "`boundinertia` = 1e-15 (`mjMINVAL`), geometry stripped, every joint's armature, damping,",
-             "frictionloss and stiffness zeroed (`motordyn.dynamics.mujoco_backend`).", "",
+             "frictionloss and stiffness zeroed (`motordyn.dynamics.backends.mujoco`).", "",
              f"**{len(agree)} of {len(rows)} robots: the three readings agree on every term.**", "",
              "The 1e-15 floor raises massless or inertia-less bodies (point masses, massless links, fixed",
              "frames) to 1e-15 kg and 1e-15 kg m²: MuJoCo refuses a moving body below `mjMINVAL`. Its effect",

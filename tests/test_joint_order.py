@@ -16,7 +16,7 @@ from example_robot_data.robots_loader import ROBOTS
 
 import motordyn
 from motordyn.dynamics.ga.reference import GADynamics
-from motordyn.dynamics.pinocchio_backend import PinocchioDynamics
+from motordyn.dynamics.backends.pinocchio import PinocchioDynamics
 from motordyn.model.joint_order import permutation, reorder_q, reorder_v
 from motordyn.model.robots import resolve_with_flag
 from motordyn.model.urdf import read_urdf

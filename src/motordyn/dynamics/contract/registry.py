@@ -75,8 +75,8 @@ class RobotSpec:
 
 
 #: name → factory; the built-in backends first
-_FACTORIES = {"ga": "motordyn.dynamics.ga.backend:make", "pinocchio": "motordyn.dynamics.pinocchio_backend:make",
-              "mujoco": "motordyn.dynamics.mujoco_backend:make"}      # the extra [mujoco]
+_FACTORIES = {"ga": "motordyn.dynamics.ga.backend:make", "pinocchio": "motordyn.dynamics.backends.pinocchio:make",
+              "mujoco": "motordyn.dynamics.backends.mujoco:make"}      # the extra [mujoco]
 
 
 def register(name, make):

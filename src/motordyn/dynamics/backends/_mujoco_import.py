@@ -1,4 +1,4 @@
-"""MuJoCo's URDF import for :mod:`motordyn.dynamics.mujoco_backend`: the stripped copy, the
+"""MuJoCo's URDF import for :mod:`motordyn.dynamics.backends.mujoco`: the stripped copy, the
 compiler settings, the zeroed joint settings, and which bodies the compiler changed."""
 
 from __future__ import annotations

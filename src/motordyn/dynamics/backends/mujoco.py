@@ -77,7 +77,7 @@ try:
 except ImportError:                                # pragma: no cover - the optional extra
     mujoco = None
 
-from motordyn.dynamics._mujoco_import import COMPILER, compile_urdf, urdf_for_mujoco  # noqa: F401
+from motordyn.dynamics.backends._mujoco_import import COMPILER, compile_urdf, urdf_for_mujoco  # noqa: F401
 
 __all__ = ["MujocoDynamics", "COMPILER", "make", "urdf_for_mujoco"]
 
