@@ -4,9 +4,12 @@ Every module under ``src/motordyn`` is parsed with :mod:`ast` (nothing is import
 of a motordyn module counts, at the top of a module or deferred inside a function.  Layers, low
 to high: algebra < model < dynamics < control < analysis < cli, with the application layer
 (bench, sweep, ``cli.reproduce``, ``cli.apidoc``) above everything, and the ``motordyn`` command
-(``cli.main``, which dispatches to the application's subcommands) on top.  A module may import its
-own layer and the layers below it; ``motordyn/__init__.py`` and the CLI may import anything in the
-core.  Run as a script (``python tests/test_layers.py``) to print the problems found.
+(``cli.main``, which dispatches to the application's subcommands) on top.  Inside dynamics, its
+sub-packages are layers of their own: the contract, then the GA reference and, beside it, the
+other backends (Pinocchio, MuJoCo), then the compiled GA kernels, then the GA backend's factory.
+A module may import its own layer and the layers below it, and never a layer that stands beside
+its own (:data:`APART`); ``motordyn/__init__.py`` and the CLI may import anything in the core.
+Run as a script (``python tests/test_layers.py``) to print the problems found.
 """
 
 from __future__ import annotations
@@ -20,21 +23,29 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 LAYERS = {
     "motordyn.algebra": 0,
     "motordyn.model": 1,
-    "motordyn.dynamics": 2,
-    "motordyn.control": 3,
-    "motordyn.analysis": 4,
-    "motordyn.cli": 5,
-    "motordyn": 5,                          # the package's own __init__: the public entry point
+    # dynamics, one layer a sub-package (docs/backends.md, "Layout")
+    "motordyn.dynamics": 2,                 # the package's own __init__: the contract's names
+    "motordyn.dynamics.contract": 2,        # the abstract base, interface, inputs, solve rule, registry
+    "motordyn.dynamics.ga": 3,              # the numpy reference recursion
+    "motordyn.dynamics.backends": 3,        # Pinocchio, MuJoCo: on the contract alone (APART from ga)
+    "motordyn.dynamics.ga.compiled": 4,     # the numba kernels and their driver, on the reference
+    "motordyn.dynamics.ga.backend": 5,      # the GA registry factory: the compiled kernels or the reference
+    "motordyn.control": 6,
+    "motordyn.analysis": 7,
+    "motordyn.cli": 8,
+    "motordyn": 8,                          # the package's own __init__: the public entry point
     # the application layer, above everything; the core never imports it
-    "motordyn.bench": 6,
-    "motordyn.sweep": 6,
-    "motordyn.cli.reproduce": 6,
-    "motordyn.cli.apidoc": 6,
+    "motordyn.bench": 9,
+    "motordyn.sweep": 9,
+    "motordyn.cli.reproduce": 9,
+    "motordyn.cli.apidoc": 9,
 }
+#: layers side by side, each with its sub-packages: neither imports the other, whatever their numbers
+APART = (("motordyn.dynamics.ga", "motordyn.dynamics.backends"),)
 #: the ``motordyn`` command itself (the package ``motordyn.cli`` and its ``main``), above everything: it
 #: dispatches to every layer, the application's subcommands (``bench``, ``reproduce``) among them,
 #: each imported inside its subcommand; nothing but the console script imports it
-COMMAND = {"motordyn.cli": 7, "motordyn.cli.main": 7}
+COMMAND = {"motordyn.cli": 10, "motordyn.cli.main": 10}
 
 #: known upward imports, each (importer, imported) with the reason it is still allowed
 ALLOWED_UPWARD = {
@@ -107,6 +118,17 @@ def upward(graph=None):
                   if layer(b) > layer(a) and (a, b) not in ALLOWED_UPWARD)
 
 
+def _under(module, prefix):
+    return module == prefix or module.startswith(prefix + ".")
+
+
+def apart(graph=None):
+    """``[(importer, imported, line)]``: imports between two layers that stand side by side (:data:`APART`)."""
+    graph = imports() if graph is None else graph
+    return sorted((a, b, ln) for a, targets in graph.items() for b, ln in targets.items()
+                  for x, y in APART if _under(a, x) and _under(b, y) or _under(a, y) and _under(b, x))
+
+
 def cycles(graph=None):
     """The import cycles: strongly connected components of more than one module (Tarjan), sorted."""
     graph = imports() if graph is None else graph
@@ -150,6 +172,7 @@ def report():
     lines = [f"cycle: {' , '.join(c)}\n    " + "\n    ".join(_cycle_edges(c, graph)) for c in cycles(graph)]
     lines += [f"upward: {a} (layer {layer(a)}) imports {b} (layer {layer(b)}), line {ln}"
               for a, b, ln in upward(graph)]
+    lines += [f"apart: {a} imports {b}, line {ln} (side-by-side layers)" for a, b, ln in apart(graph)]
     return lines
 
 
@@ -171,6 +194,23 @@ def test_no_upward_import():
     assert not found, "imports of a higher layer:\n" + "\n".join(f"{a} -> {b} (line {ln})" for a, b, ln in found)
 
 
+def test_no_import_between_side_by_side_layers():
+    found = apart()
+    assert not found, "imports between side-by-side layers:\n" + "\n".join(f"{a} -> {b} (line {ln})" for a, b, ln in found)
+
+
+def test_the_dynamics_sub_packages_are_layers():
+    """contract < the GA reference < its compiled kernels < the GA factory; the other backends above the
+    contract only; every dynamics layer below control."""
+    contract, ref, compiled, factory = (layer(f"motordyn.dynamics.{m}") for m in
+                                        ("contract.base", "ga.reference", "ga.compiled.driver", "ga.backend"))
+    assert layer("motordyn.model.urdf") < contract < ref < compiled < factory < layer("motordyn.control.rollout")
+    assert contract < layer("motordyn.dynamics.backends.pinocchio") < compiled
+    assert layer("motordyn.dynamics") == contract                           # its __init__ re-exports the contract
+    assert all(layer(m) in (contract, ref, compiled, factory, layer("motordyn.dynamics.backends"))
+               for m in modules() if m.startswith("motordyn.dynamics"))
+
+
 def test_the_allow_list_is_still_needed():
     """An allowed upward import that no longer exists is taken off the list."""
     graph = imports()
@@ -187,6 +227,19 @@ def test_a_deliberate_cycle_is_found():
     graph["motordyn.algebra.motors"]["motordyn.dynamics.ga.reference"] = 1          # algebra → dynamics → algebra
     assert any("motordyn.algebra.motors" in c for c in cycles(graph))
     assert ("motordyn.algebra.motors", "motordyn.dynamics.ga.reference", 1) in upward(graph)
+
+
+def test_deliberate_wrong_imports_in_dynamics_are_found():
+    graph = {k: dict(v) for k, v in imports().items()}
+    graph["motordyn.dynamics.ga.reference"]["motordyn.dynamics.ga.compiled.driver"] = 1   # the reference on the kernels
+    graph["motordyn.dynamics.contract.base"]["motordyn.dynamics.ga.reference"] = 2        # the contract on a backend
+    graph["motordyn.dynamics.ga.compiled.driver"]["motordyn.dynamics.backends.pinocchio"] = 3
+    graph["motordyn.dynamics.backends.mujoco"]["motordyn.dynamics.ga.reference"] = 4
+    found = upward(graph)
+    assert ("motordyn.dynamics.ga.reference", "motordyn.dynamics.ga.compiled.driver", 1) in found
+    assert ("motordyn.dynamics.contract.base", "motordyn.dynamics.ga.reference", 2) in found
+    assert {("motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.backends.pinocchio", 3),
+            ("motordyn.dynamics.backends.mujoco", "motordyn.dynamics.ga.reference", 4)} <= set(apart(graph))
 
 
 if __name__ == "__main__":
