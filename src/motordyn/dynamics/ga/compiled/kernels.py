@@ -24,10 +24,10 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, MOTOR, SLIDE, TURN, add_into, add_into2,
-                                               apply_N, bracket, cobracket_add,
-                                               copy_into, dot6, gp, group_motor,
-                                               line_motor, moved_inertia, moved_line,
-                                               rotation_translation, zero, zero2)
+                                                           apply_N, bracket, cobracket_add,
+                                                           copy_into, dot6, gp, group_motor,
+                                                           line_motor, moved_inertia, moved_line,
+                                                           rotation_translation, zero, zero2)
 from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, coriolis_block, rnea_block, subtree_masses
 from motordyn.dynamics.ga.compiled.kernels_simd_hamilton import hamilton_block
 from motordyn.dynamics.ga.compiled.kernels_robot import Robot, pack, robot  # noqa: F401 - re-exported

@@ -18,7 +18,7 @@ from numba import njit, prange
 
 from motordyn.dynamics.ga.compiled.kernels import columns, kinematics, twists
 from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, add_into, apply_N, bracket, cholesky_solve,
-                                               cobracket_add, dot6, inertia_matrix, matvec6, zero)
+                                                           cobracket_add, dot6, inertia_matrix, matvec6, zero)
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 
 

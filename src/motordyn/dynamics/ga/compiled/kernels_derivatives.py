@@ -23,11 +23,11 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.ga.compiled.kernels import (body_kinematics, col_matrix, columns, composite,
-                                       kinematics, mass_from, momenta_sums, ne_state,
-                                       reduce_mat, rnea_from, twists)
+                                                   kinematics, mass_from, momenta_sums, ne_state,
+                                                   reduce_mat, rnea_from, twists)
 from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, compiled, add_into, add_into2, apply_N, bracket,
-                                               cholesky_factor, cholesky_subst, dot6, gp,
-                                               rotation_translation, zero2)
+                                                           cholesky_factor, cholesky_subst, dot6, gp,
+                                                           rotation_translation, zero2)
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit, prange
 
 from motordyn.dynamics.ga.compiled.kernels_algebra import (BALL, FLOAT, JIT, MOTOR, SINCOS_LIMIT, SLIDE, TURN, compiled,
-                                               group_motor, sincos)
+                                                           group_motor, sincos)
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 from motordyn.dynamics.ga.compiled.kernels_stream import stream_copy
 

@@ -23,8 +23,8 @@ from numba import njit, prange
 from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 from motordyn.dynamics.ga.compiled.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, bracket_at, columns_block,
-                                            composite_block, dot6_at, kinematics_block, subtree_masses,
-                                            twists_block)
+                                                        composite_block, dot6_at, kinematics_block, subtree_masses,
+                                                        twists_block)
 from motordyn.dynamics.ga.compiled.kernels_simd_solve import mass_factor_block, solve_out
 
 JIT = BLOCK_JIT

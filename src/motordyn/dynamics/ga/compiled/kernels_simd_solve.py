@@ -18,7 +18,7 @@ from numba import njit, prange
 from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 from motordyn.dynamics.ga.compiled.kernels_simd import (BLOCK_JIT, WIDTH, apply_N_at, columns_block, composite_block,
-                                            dot6_at, kinematics_block, rnea_lanes, subtree_masses)
+                                                        dot6_at, kinematics_block, rnea_lanes, subtree_masses)
 
 JIT = BLOCK_JIT
 
