@@ -10,7 +10,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from motordyn import sweep  # noqa: E402
 from motordyn.control import experiments
-from motordyn.analysis import metrics
+from motordyn.control import metrics
 from motordyn.analysis import plotting
 
 T = np.linspace(0.0, 1.0, 101)

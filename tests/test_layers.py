@@ -48,11 +48,7 @@ APART = (("motordyn.dynamics.ga", "motordyn.dynamics.backends"),)
 COMMAND = {"motordyn.cli": 10, "motordyn.cli.main": 10}
 
 #: known upward imports, each (importer, imported) with the reason it is still allowed
-ALLOWED_UPWARD = {
-    # control → analysis: the experiments' metrics; another issue moves analysis.metrics down,
-    # until then this one edge stays (issue #24, goal 5)
-    ("motordyn.control._experiment", "motordyn.analysis.metrics"),
-}
+ALLOWED_UPWARD = set()
 
 
 def _module_name(path):

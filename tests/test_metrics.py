@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from motordyn.analysis import metrics as m
+from motordyn.control import metrics as m
 
 E0 = np.array([0.3, -0.4])                       # ‖E0‖ = 0.5
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from motordyn import sweep
-from motordyn.analysis import metrics as m
+from motordyn.control import metrics as m
 from motordyn.control import disturbances as dist
 
 

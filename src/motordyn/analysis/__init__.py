@@ -1,1 +1,1 @@
-"""Analysis: the consistency suite, metrics of runs, and the figures."""
+"""Analysis: the consistency suite against the reference backends, and the figures."""

@@ -21,7 +21,7 @@ from matplotlib import cm, colormaps, colors
 from matplotlib.figure import Figure
 
 from motordyn.control import experiments
-from motordyn.analysis import metrics
+from motordyn.control import metrics
 
 __all__ = ["STYLES", "QUICK_T", "run_cli", "report", "figure", "assumptions_box", "overlay",
            "absolute_angles_2dof", "com_positions", "mass_positions", "stick_figures",

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motordyn.analysis.metrics import to_json_safe
+from motordyn.control.metrics import to_json_safe
 from motordyn.bench._config import API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
 
 

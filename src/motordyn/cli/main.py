@@ -132,7 +132,7 @@ def _simulate_report(args, exp, traj):
     import numpy as np
 
     from motordyn.control import experiments
-    from motordyn.analysis.metrics import UNITS, to_json_safe
+    from motordyn.control.metrics import UNITS, to_json_safe
 
     t_final = exp.t_final if args.t_final is None else args.t_final
     dt = exp.dt if args.dt is None else args.dt

@@ -9,7 +9,7 @@ from typing import Any, Callable
 import numpy as np
 
 from motordyn.control import disturbances
-from motordyn.analysis import metrics
+from motordyn.control import metrics
 from motordyn.control.references import Constant
 from motordyn.control._simargs import check_noise, check_saturation
 from motordyn.control.simulate import simulate
@@ -213,7 +213,7 @@ class Experiment:
 
 
 def summary(traj):
-    """:func:`motordyn.analysis.metrics.summary` of a run: error ``q - q_d(t)`` and torques ``τ``.
+    """:func:`motordyn.control.metrics.summary` of a run: error ``q - q_d(t)`` and torques ``τ``.
 
     For a tracking reference the error is against ``q_d(t)`` along the run.  A run that
     diverged is measured up to its last finite sample.

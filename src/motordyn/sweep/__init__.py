@@ -95,7 +95,7 @@ def _joint_chattering(traj, div):
     A run is measured up to its first non-finite torque (``inf`` if that leaves fewer than
     two samples).
     """
-    from motordyn.analysis.metrics import chattering
+    from motordyn.control.metrics import chattering
     from motordyn.dynamics.contract.base import all_finite
 
     T, B, n = traj.tau.shape

@@ -32,7 +32,7 @@ GAINS = {"planar_2dof": dict(
     HamiltonianBangBang=ARTICLE_GAINS["bangbang_4dof"], MomentumPD=dict(kp=_KP4, kv=10.0),
     SlidingMode=ARTICLE_GAINS["smc_2dof"], ComputedTorque=dict(kp=25.0, kd=10.0),
     IntegralSlidingMode=_ISMC, PDGravity=dict(kp=_KP4, kd=[5.02, 17.5, 0.424, 3.60]), LQR={})}
-#: the metrics of :func:`motordyn.analysis.metrics.summary` kept per cell
+#: the metrics of :func:`motordyn.control.metrics.summary` kept per cell
 METRICS = ("rms_error", "settling_time", "chattering", "control_effort", "final_error",
            "steady_state_error", "max_error", "overshoot", "iae", "max_abs_u")
 #: per-joint chattering columns ``chattering_j1..`` kept per cell (the largest robot's n)
