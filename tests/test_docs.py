@@ -45,6 +45,15 @@ def test_tutorial_runs(tmp_path, monkeypatch):
     assert Path(namespace["out"]).stat().st_size > 1000
 
 
+def test_conventions_examples_run(tmp_path, monkeypatch):
+    """Every code block of docs/conventions.md runs (each in a namespace of its own)."""
+    monkeypatch.chdir(tmp_path)
+    blocks = re.findall(r"```python\n(.*?)```", (DOCS / "conventions.md").read_text(), re.S)
+    assert len(blocks) >= 10
+    for k, code in enumerate(blocks):
+        exec(compile(code, f"docs/conventions.md block {k + 1}", "exec"), {})
+
+
 ROOT = DOCS.parent
 PAGES = sorted([ROOT / "README.md", *ROOT.glob("*/README.md"), *DOCS.rglob("*.md")])
 SOURCES = sorted(p for d in ("src", "tests", "comparisons", "benchmarks", "docs")
