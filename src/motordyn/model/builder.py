@@ -193,7 +193,8 @@ class RobotDescription:
         Returns
         -------
         pinocchio.Model
-            Its joints named as the bodies, in depth-first order.
+            Its joints named as the bodies, in depth-first order; each joint has a joint frame
+            and a body frame of that name (the body's named frame).
         """
         import pinocchio as pin
 
@@ -206,6 +207,7 @@ class RobotDescription:
             placement = pin.SE3(b.placement[:3, :3].copy(), b.placement[:3, 3].copy())
             jid[old] = model.addJoint(parent, _pin_joint(pin, b), placement, b.name)
             model.appendBodyToJoint(jid[old], pin.Inertia(b.mass, b.com, b.inertia), pin.SE3.Identity())
+            model.addBodyFrame(b.name, jid[old], pin.SE3.Identity(), model.addJointFrame(jid[old]))
         return model
 
 

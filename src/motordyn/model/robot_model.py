@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from motordyn import algebra as ga
+from motordyn.model.frames import bodies_only
 
 __all__ = ["RobotModel"]
 
@@ -53,6 +54,10 @@ class RobotModel:
         Whether the root body is joined to the world by a floating joint.
     independent_mimic : tuple of str
         Mimic joints loaded as independent joints (``mimic="independent"``).
+    named_frames : FrameTable or None
+        The named frames (:mod:`motordyn.model.frames`): every URDF link, with its body and
+        its placement on it.  ``None`` (a robot built in code): one frame per body, named as
+        the body (:attr:`frame_table`).
     """
 
     name: str
@@ -68,12 +73,23 @@ class RobotModel:
     gravity: np.ndarray
     floating_base: bool = False
     independent_mimic: tuple = field(default=())
+    named_frames: object = None
 
     # ------------------------------------------------------------------ layout
     @property
     def n_bodies(self):
         """Number of moving bodies."""
         return len(self.body_names)
+
+    @cached_property
+    def frame_table(self):
+        """The named frames (:class:`~motordyn.model.frames.FrameTable`); one per body by default."""
+        return bodies_only(self.body_names) if self.named_frames is None else self.named_frames
+
+    @property
+    def frame_names(self):
+        """Names of the frames: every URDF link, the bodies' own links first."""
+        return self.frame_table.names
 
     @cached_property
     def coordinate_bodies(self):

@@ -3,8 +3,9 @@
 Reads links (inertial origin, mass, inertia) and joints (revolute, continuous, prismatic,
 planar, floating, fixed: origin, axis, parent, child, limits, mimic) and builds a
 :class:`~motordyn.model.robot_model.RobotModel`: a kinematic tree whose bodies are the moving
-links, with every link hanging from a fixed joint merged into its parent body.  All
-home-configuration quantities are in the world frame (the root link's frame).
+links, with every link hanging from a fixed joint merged into its parent body.  Every link is
+kept as a named frame (:mod:`motordyn.model.frames`): its body, or the world, and its placement
+on it.  All home-configuration quantities are in the world frame (the root link's frame).
 
 What it tolerates, as urdfdom does: elements and attributes of other tools' namespaces
 (``drake:acceleration``) are ignored; a robot without a moving joint loads with no bodies.
@@ -20,6 +21,7 @@ import numpy as np
 
 from motordyn import algebra as ga
 from motordyn.model._urdf_xml import URDFError, _parse, _Reader, rpy_matrix
+from motordyn.model.frames import from_links
 from motordyn.model.joints import JOINT_TYPES, Floating, Mimic
 from motordyn.model.robot_model import RobotModel
 
@@ -222,7 +224,7 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
         children.setdefault(j["parent"], []).append(k)
     for ks in children.values():      # urdfdom's order: a link's child joints sorted by name
         ks.sort(key=lambda k: joints[k]["name"].encode("utf-8"))
-    body_N, rows, inertias = [], [], []
+    body_N, rows, inertias, visited, body_link = [], [], [], [], []
     stack = [(root, np.eye(4), None, -1)]
     if floating_base:
         stack = [(root, np.eye(4), dict(name="root_joint", kind="floating", axis=None, lo=np.nan,
@@ -235,6 +237,8 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
             rows.append((j, body, oMl))
             body_N.append(np.zeros((6, 6)))
             body = len(rows) - 1
+            body_link.append(link)
+        visited.append((link, body, oMl))           # every link a named frame, on its body
         m, c, Ic = rd.inertial(links[link], f"link '{link}'")
         inertias.append((link, m, Ic, body))
         R = oMl[:3, :3]
@@ -257,6 +261,7 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
     for nm, m in zip(body_names, mim):
         if m is not None and m.leader not in body_names:
             rd.fail(f"joint '{nm}'/mimic", f"leader joint '{m.leader}' is not a moving joint of the tree")
+    home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
     N = np.array(body_N).reshape(-1, 6, 6)
     mass = N[:, 3, 3]
     safe = np.where(mass > 0, mass, 1.0)
@@ -266,9 +271,10 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
         name=name, source=str(rd.path), body_names=body_names,
         joints=tuple(_joint_object(r[0]) for r in rows), mimic=mim,
         parent=np.array([r[1] for r in rows], dtype=int),
-        frames=ga.from_matrix(np.array([r[2] for r in rows]).reshape(-1, 4, 4)),
+        frames=ga.from_matrix(home),
         mass=mass, com=com, inertia_com=inertia_com, gravity=np.asarray(gravity, dtype=float),
-        floating_base=any(r[0]["kind"] == "floating" for r in rows), independent_mimic=independent)
+        floating_base=any(r[0]["kind"] == "floating" for r in rows), independent_mimic=independent,
+        named_frames=from_links(visited, body_link, home))
 
 
 def _joint_object(j):
