@@ -23,10 +23,10 @@ def close(a, b, rtol, what):
 def planar_lines(dyn, q):
     """World joint lines ``L_i = [a_i; o_i × a_i]`` (joint axis x) and point-mass maps ``N_i``.
 
-    Built from ``frame_placements`` and Table I's masses; the lines are checked against
+    Built from ``body_placements`` and Table I's masses; the lines are checked against
     ``body_twists`` and the maps against ``body_momenta`` in ``test_audit_dynamics.py``.
     """
-    X = dyn.frame_placements(q)
+    X = dyn.body_placements(q)
     L = np.array([np.r_[x[:3, 0], np.cross(x[:3, 3], x[:3, 0])] for x in X])
     N = np.array([ga.inertia(MASS, x[:3, :3] @ [0, 0, -LENGTH] + x[:3, 3], np.zeros((3, 3))) for x in X])
     return L, N

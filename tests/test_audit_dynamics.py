@@ -189,7 +189,7 @@ def test_eqs66_67_as_printed_fail(robots, k):
 def _bodies(dyn, q):
     """Point-mass maps ``N_j`` and centres ``c_j`` of the planar arm (Table I)."""
     L, N = planar_lines(dyn, q)
-    c = np.array([x[:3, :3] @ [0, 0, -LENGTH] + x[:3, 3] for x in dyn.frame_placements(q)])
+    c = np.array([x[:3, :3] @ [0, 0, -LENGTH] + x[:3, 3] for x in dyn.body_placements(q)])
     return N, c
 
 

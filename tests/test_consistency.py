@@ -11,7 +11,7 @@ from example_robot_data.robots_loader import ROBOTS
 #: every example-robot-data robot described by URDF, under its own free-flyer flag
 ERD = sorted(name for name, L in ROBOTS.items() if L.urdf_filename)
 BUNDLED = ["planar_2dof", "spherical_4dof", "spherical_4dof_regularized"]
-TERMS = {"frame placements", "world twists s_j", "tau", "M", "C", "C v", "g", "forward dynamics",
+TERMS = {"body placements", "world twists s_j", "tau", "M", "C", "C v", "g", "forward dynamics",
          "p", "body momenta P_j", "T", "V", "H", "H_j (local)", "ΣH_j - H", "dH/dp", "dH/dq",
          "p dot", "dτ/dq", "dτ/dv", "dq̈/dq", "dq̈/dv", "J (world)", "J dot (world)", "d²H/d(q, p)²"}
 
@@ -109,7 +109,7 @@ def test_suite_catches_a_wrong_model(tmp_path, monkeypatch):
     report = compare("planar_2dof", states=4, seed=0)
     failed = {r.term for r in report.rows if not r.passed}
     assert not report.passed and "FAIL" in report.format()
-    assert {"tau", "M", "g", "V", "H"} <= failed and "frame placements" not in failed
+    assert {"tau", "M", "g", "V", "H"} <= failed and "body placements" not in failed
 
 
 def test_report_json_roundtrip():

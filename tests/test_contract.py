@@ -104,7 +104,10 @@ def test_threads_give_the_serial_results_bitwise(backend):
     calls = [lambda q: dyn.mass_matrix(q), lambda q: dyn.inverse_dynamics(q, q, q),
              lambda q: dyn.forward_dynamics(q, q, q)]
     if dyn.provides("placements"):
+        calls.append(lambda q: dyn.body_placements(q))
+    if dyn.provides("frames"):
         calls.append(lambda q: dyn.frame_placements(q))
+        calls.append(lambda q: dyn.frame_jacobian(q, "link2", "local"))
     serial = [[f(q) for f in calls] for q in qs]
     out = [None] * len(qs)
     old = sys.getswitchinterval()

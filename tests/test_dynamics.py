@@ -24,7 +24,8 @@ def _methods(dyn, q, v, a):
         "coriolis_matrix": dyn.coriolis_matrix(q, v), "gravity": dyn.gravity(q),
         "bias": dyn.bias(q, v), "forward_dynamics": dyn.forward_dynamics(q, v, a),
         "momenta": p, "velocities": dyn.velocities(q, p), "body_twists": dyn.body_twists(q, v),
-        "body_momenta": dyn.body_momenta(q, v), "frame_placements": dyn.frame_placements(q),
+        "body_momenta": dyn.body_momenta(q, v), "body_placements": dyn.body_placements(q),
+        "frame_placements": dyn.frame_placements(q),
         "kinetic_energy": dyn.kinetic_energy(q, v), "potential_energy": dyn.potential_energy(q),
         "hamiltonian": dyn.hamiltonian(q, p), "dH_dq": dyn.hamiltonian_gradient(q, p)[0],
         "dH_dp": dyn.hamiltonian_gradient(q, p)[1], "momentum_rate": dyn.momentum_rate(q, p, a),
@@ -40,7 +41,8 @@ def test_batch_equals_loop(panda):
     singles = [_methods(panda, *x) for x in zip(q, v, a)]
     n, nb = panda.n, panda.n_bodies
     shapes = {"mass_matrix": (n, n), "coriolis_matrix": (n, n), "body_twists": (nb, 6),
-              "body_momenta": (nb, 6), "frame_placements": (nb, 4, 4), "kinetic_energy": (),
+              "body_momenta": (nb, 6), "body_placements": (nb, 4, 4),
+              "frame_placements": (len(panda.frame_names), 4, 4), "kinetic_energy": (),
               "potential_energy": (), "hamiltonian": ()}
     for name, x in batch.items():
         assert x.shape == (5,) + shapes.get(name, (n,)), name

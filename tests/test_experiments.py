@@ -82,7 +82,7 @@ def test_article_angles_are_converted_to_joint_angles():
     np.testing.assert_allclose(smc.q0, [45 * DEG, -35 * DEG])
     np.testing.assert_allclose(smc.reference(0)[0], [0, 0])
     # the plant's link 2 then points at the article's absolute θ2 = 30° from the vertical
-    R2 = pd.plant.frame_placements(pd.reference(0)[0])[1, :3, :3]
+    R2 = pd.plant.body_placements(pd.reference(0)[0])[1, :3, :3]
     down = R2 @ np.array([0.0, 0.0, -1.0])
     assert math.degrees(math.atan2(down[1], -down[2])) == pytest.approx(30.0)
     ismc = E.get("ismc_4dof", backend="pinocchio")

@@ -73,7 +73,7 @@ def test_floating_base_layout_is_pinocchios():
     mj = motordyn.load("solo12", "mujoco")
     q = mj.random_configuration(5)
     W = mj._W(q[None])[0]
-    R = mj.frame_placements(q)[0, :3, :3]                     # the root body's rotation
+    R = mj.body_placements(q)[0, :3, :3]                     # the root body's rotation
     np.testing.assert_allclose(W[:3, :3], R, atol=1e-15)
     np.testing.assert_array_equal(W[3:6, 3:6], np.eye(3))
     qpos = q.take(mj._src) * mj._mu + mj._off
@@ -126,7 +126,7 @@ def test_a_lossy_reading_is_detected():
     assert not report.passed and "DIFFER" in report.format()
     for term in ("M", "tau", "T", "p", "body momenta P_j"):
         assert status[term] == ("ok", "FAIL", "FAIL"), term
-    for term in ("g", "V", "frame placements", "world twists s_j"):
+    for term in ("g", "V", "body placements", "world twists s_j"):
         assert status[term] == ("ok", "ok", "ok"), term
 
 

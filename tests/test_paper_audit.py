@@ -188,11 +188,11 @@ def test_eqs103_104_double_spherical_energy():
 def _article_state(dyn, q, v, h=1e-6):
     """The article's ``x = (θ1, φ1, θ2, φ2)`` and ``ẋ`` of motordyn's ``spherical_4dof`` at ``(q, v)``.
 
-    From the plant's own mass positions (``frame_placements``): link 2 (inner) is motordyn's
+    From the plant's own mass positions (``body_placements``): link 2 (inner) is motordyn's
     link 1, link 1 (outer) the vector from it to motordyn's second mass.
     """
     def x(q):
-        X = dyn.frame_placements(q)
+        X = dyn.body_placements(q)
         inner = X[1][:3, :3] @ [0, 0, -L2] + X[1][:3, 3]
         outer = X[3][:3, :3] @ [0, 0, -L1] + X[3][:3, 3] - inner
         ang = lambda r, l: [np.arccos(-r[2] / l), np.arctan2(r[1], r[0])]   # noqa: E731

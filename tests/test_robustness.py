@@ -29,7 +29,7 @@ def calls(dyn, q, v):
     methods = {
         "inverse_dynamics": (q, v, v), "mass_matrix": (q,), "coriolis_matrix": (q, v), "gravity": (q,),
         "bias": (q, v), "forward_dynamics": (q, v, v), "momenta": (q, v), "velocities": (q, v),
-        "body_twists": (q, v), "body_momenta": (q, v), "frame_placements": (q,), "body_coms": (q,),
+        "body_twists": (q, v), "body_momenta": (q, v), "body_placements": (q,), "body_coms": (q,),
         "kinetic_energy": (q, v), "potential_energy": (q,), "hamiltonian": (q, v),
         "hamiltonian_gradient": (q, v), "momentum_rate": (q, v, v), "local_hamiltonians": (q, v),
         "telescoping_hamiltonians": (q, v), "integrate": (q, v), "difference": (q, q)}
@@ -117,7 +117,7 @@ def test_robot_without_moving_joint(fixed_only, B):
     lead = () if B is None else (B,)
     expected = {m: lead + tail for m, tail in [
         ("mass_matrix", (0, 0)), ("coriolis_matrix", (0, 0)), ("body_twists", (0, 6)),
-        ("body_momenta", (0, 6)), ("frame_placements", (0, 4, 4)), ("body_coms", (0, 3)),
+        ("body_momenta", (0, 6)), ("body_placements", (0, 4, 4)), ("body_coms", (0, 3)),
         ("kinetic_energy", ()), ("potential_energy", ()), ("hamiltonian", ())]}
     for kind, res in results.items():
         got = shapes(res)

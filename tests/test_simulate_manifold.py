@@ -103,7 +103,7 @@ def test_ball_pendulum_passes_through_the_revolute_singularity():
     v0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     tr = simulate(ball, Passive(ball), q0, v0, t_final=0.8, dt=2e-3, integrator="rk4")
     down = np.array([0.0, 0.0, -1.0])
-    tip = ball.frame_placements(tr.q[:, 0])[:, 0, :3, :3] @ down             # link 1's direction
+    tip = ball.body_placements(tr.q[:, 0])[:, 0, :3, :3] @ down             # link 1's direction
     polar = np.arccos(np.clip(tip @ down, -1, 1))
     assert polar.min() < 1e-2 < polar.max()                                  # through θ1 ≈ 0
     assert (tr.status == "ok").all()

@@ -227,8 +227,8 @@ def _terms(ga, pin, q, v, a, tau):
     p = lambda: pin.momenta(q, v)  # noqa: E731
     group = not ga.cspace.euclidean
     return [
-        ("frame placements", "forwardKinematics: oMi", "placements", False,
-         lambda: ga.frame_placements(q), lambda: pin.frame_placements(q)),
+        ("body placements", "forwardKinematics: oMi", "placements", False,
+         lambda: ga.body_placements(q), lambda: pin.body_placements(q)),
         ("world twists s_j", "oMi.act(v_i)", "body_terms", False,
          lambda: ga.body_twists(q, v), lambda: pin.body_twists(q, v)),
         ("tau", "rnea(q, v, a)", None, False, lambda: ga.inverse_dynamics(q, v, a),

@@ -34,7 +34,7 @@ def _energies(dyn, q, v):
 
 #: (term, capability, solves with M?, evaluation on one backend at (q, v, a, tau))
 TERMS = (
-    ("frame placements", "placements", False, lambda d, q, v, a, t: d.frame_placements(q)),
+    ("body placements", "placements", False, lambda d, q, v, a, t: d.body_placements(q)),
     ("world twists s_j", "body_terms", False, lambda d, q, v, a, t: d.body_twists(q, v)),
     ("tau", None, False, lambda d, q, v, a, t: d.inverse_dynamics(q, v, a)),
     ("M", None, False, lambda d, q, v, a, t: d.mass_matrix(q)),

@@ -4,7 +4,7 @@ A script runs one :mod:`motordyn.control.experiments` preset on both backends (:
 draws the article's panels (:func:`figure`, :func:`overlay`, :func:`draw_motion`; solid: GA,
 dashed: Pinocchio) and writes ``<name>.png`` (:func:`save`) and ``<name>.json``
 (:func:`report`).  Cartesian positions use each backend's own
-:meth:`~motordyn.Dynamics.frame_placements` (:func:`com_positions`), so they are exact.
+:meth:`~motordyn.Dynamics.body_placements` (:func:`com_positions`), so they are exact.
 Figures are :class:`matplotlib.figure.Figure` objects rendered by Agg: importing this
 module leaves pyplot's backend alone.
 """
@@ -271,7 +271,7 @@ def _body_coms(dyn):
     backend reads them from its own model.
     """
     q0 = dyn.neutral()
-    home, c = dyn.frame_placements(q0), dyn.body_coms(q0)
+    home, c = dyn.body_placements(q0), dyn.body_coms(q0)
     local = np.einsum("nji,nj->ni", home[:, :3, :3], c - home[:, :3, 3])
     return local, dyn.body_masses()
 
@@ -295,7 +295,7 @@ def com_positions(dyn, q):
 
 def _world_points(dyn, q, local):
     """World positions of one body-frame point per body, ``oMi(q) · local_i``."""
-    X = dyn.frame_placements(q)
+    X = dyn.body_placements(q)
     return np.einsum("...nij,nj->...ni", X[..., :3, :3], local) + X[..., :3, 3]
 
 

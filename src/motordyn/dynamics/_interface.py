@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from motordyn.dynamics._interface_centroidal import CentroidalInterface
 from motordyn.dynamics._interface_derivatives import DerivativeInterface
+from motordyn.dynamics._interface_frames import FrameInterface
 
 __all__ = ["PublicInterface"]
 
@@ -20,7 +22,7 @@ def _general(*xs):
     return None
 
 
-class PublicInterface(DerivativeInterface):
+class PublicInterface(DerivativeInterface, FrameInterface, CentroidalInterface):
     """The methods every :class:`~motordyn.Dynamics` offers, whatever its backend."""
 
     #: lean one-state calls of ``τ``, ``M`` and ``q̈`` that a backend may set on an instance
@@ -216,8 +218,10 @@ class PublicInterface(DerivativeInterface):
         """
         return self._call(self._body_momenta, q=q, v=v)
 
-    def frame_placements(self, q):
+    def body_placements(self, q):
         """World placements of the body (joint) frames as 4x4 matrices, (..., n_bodies, 4, 4).
+
+        Pinocchio's ``data.oMi``; the first ``n_bodies`` of :meth:`frame_placements`.
 
         Parameters
         ----------

@@ -21,7 +21,14 @@ method                    returns                                required?
 ``_jacobians_dot``        J̇_i, (B, n_bodies, 6, nv)              capability ``"derivatives"``
 ``_hamiltonian_hessian``  ∂²H/∂(q, p)², (B, 2 nv, 2 nv)          capability ``"derivatives"``
 ``_hamilton_jacobian``    ∂(q̇, ṗ)/∂(q, p), (B, 2 nv, 2 nv)       capability ``"derivatives"``
+``_frame_placements``     oMf, (B, n_frames, 4, 4)               capability ``"frames"``
+``_frame_jacobian``, …    a frame's J, v, a, J̇ (linear first)    capability ``"frames"``
+``_total_mass``, …        m, c, ċ, J_c, Ag, hg                   capability ``"centroidal"``
+``_centroidal_map_rate``  Ȧg, (B, 6, nv)                         capability ``"centroidal_rate"``
 ========================  =====================================  ==========================
+
+(the frame and centroidal terms: :mod:`motordyn.dynamics._interface_frames`,
+:mod:`motordyn.dynamics._interface_centroidal`)
 
 and declares its optional capabilities in ``capabilities``.  The base derives the rest
 once: the bias ``τ(q, v, 0)``, forward dynamics and ``M⁻¹ p`` by a Cholesky solve that
@@ -50,7 +57,8 @@ __all__ = ["Dynamics", "SingularMassMatrixError", "NotProvidedError", "all_finit
            "CAPABILITIES", "CHUNK_BYTES", "STATE_ARRAYS", "writes_into"]
 
 #: the optional capabilities a backend may declare
-CAPABILITIES = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives"})
+CAPABILITIES = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
+                          "centroidal", "centroidal_rate"})
 
 
 class NotProvidedError(NotImplementedError):
@@ -93,6 +101,8 @@ class Dynamics(PublicInterface, abc.ABC):
     floating_base : bool
     mimic : sequence of str
         The coupled mimic joints (bodies without a coordinate).
+    frame_names : sequence of str, optional
+        The named frames, the bodies' own first (default ``body_names``; capability ``"frames"``).
 
     Attributes
     ----------
@@ -112,7 +122,8 @@ class Dynamics(PublicInterface, abc.ABC):
     backend = ""
     capabilities = frozenset()
 
-    def __init__(self, joint_names, source, cspace, *, body_names=None, floating_base=False, mimic=()):
+    def __init__(self, joint_names, source, cspace, *, body_names=None, floating_base=False, mimic=(),
+                 frame_names=None):
         self.joint_names = tuple(joint_names)
         self.cspace = cspace if isinstance(cspace, ConfigurationSpace) else ConfigurationSpace(cspace)
         self.nq, self.nv = self.cspace.nq, self.cspace.nv
@@ -122,6 +133,7 @@ class Dynamics(PublicInterface, abc.ABC):
         self.source = str(source)
         self.floating_base = bool(floating_base)
         self.mimic = tuple(mimic)
+        self._frame_names = self.body_names if frame_names is None else tuple(frame_names)
         quats = [iq + (3 if j.kind == "floating" else 0) for j, iq, _ in self.cspace.joints
                  if j.kind in ("spherical", "floating")]
         self._inputs = Validator(self.nq, self.nv, quats)
@@ -241,7 +253,7 @@ class Dynamics(PublicInterface, abc.ABC):
         self._need("body_terms", "body momenta")
 
     def _placements(self, q):
-        self._need("placements", "frame placements")
+        self._need("placements", "body placements")
 
     def _body_coms(self, q):
         self._need("placements", "body centres of mass")

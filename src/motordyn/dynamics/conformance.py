@@ -3,7 +3,8 @@
 :func:`check_backend` checks what every backend must satisfy whatever its internals:
 shapes of one state and of a batch, a batch equal to a loop of single states, the
 identities ``C v = τ(q, v, 0) - g``, ``Ṁ = C + Cᵀ`` (central differences along
-``integrate``), ``forward ∘ inverse = id``, ``M`` symmetric positive definite, and
+``integrate``), ``forward ∘ inverse = id``, ``M`` symmetric positive definite, a frame's
+``J v`` and ``J a + J̇ v`` against its velocity and acceleration, ``hg = Ag v``, and
 ``NotProvidedError`` for every undeclared capability.  A third-party backend passes it
 before it registers (``docs/backends.md``).
 """
@@ -67,7 +68,9 @@ def check_backend(dyn, states=4, seed=0, tol=1e-9):
         Md = (dyn.mass_matrix(dyn.integrate(q, v, h)) - dyn.mass_matrix(dyn.integrate(q, v, -h))) / (2 * h)
         check("Ṁ = C + Cᵀ (central differences)", _rel(C + np.swapaxes(C, 1, 2), Md) <= 1e-6)
     probes = {"coriolis": lambda: dyn.coriolis_matrix(q, v), "body_terms": lambda: dyn.body_twists(q, v),
-              "placements": lambda: dyn.frame_placements(q), "energies": lambda: dyn.kinetic_energy(q, v)}
+              "placements": lambda: dyn.body_placements(q), "energies": lambda: dyn.kinetic_energy(q, v),
+              "frames": lambda: dyn.frame_placements(q), "centroidal": lambda: dyn.total_mass,
+              "centroidal_rate": lambda: dyn.centroidal_map_time_derivative(q, v)}
     for cap, call in probes.items():
         if not dyn.provides(cap):
             try:
@@ -75,9 +78,35 @@ def check_backend(dyn, states=4, seed=0, tol=1e-9):
                 bad.append(f"undeclared capability {cap!r} did not raise NotProvidedError")
             except NotProvidedError:
                 pass
+    if dyn.provides("frames"):
+        bad += _frame_checks(dyn, q, v, a, tol)
+    if dyn.provides("centroidal") and dyn.total_mass > 0:
+        Ag = dyn.centroidal_momentum_matrix(q)
+        check("hg = Ag v", _rel(dyn.centroidal_momentum(q, v), np.einsum("bij,bj->bi", Ag, v)) <= tol)
+        check("J_com = Ag_lin / m", _rel(dyn.com_jacobian(q), Ag[:, :3] / dyn.total_mass) <= tol)
     if dyn.provides("energies"):
         p = dyn.momenta(q, v)
         H = dyn.hamiltonian(q, p)
         check("H = T + V", _rel(H, dyn.kinetic_energy(q, v) + dyn.potential_energy(q)) <= tol)
         check("Σ H_j = H", _rel(dyn.local_hamiltonians(q, v).sum(-1), H) <= tol)
+    return bad
+
+
+def _frame_checks(dyn, q, v, a, tol):
+    """The last frame's terms: shapes, ``J v`` = the velocity, ``J a + J̇ v`` = the acceleration."""
+    bad, k = [], len(dyn.frame_names) - 1
+    if dyn.frame_placements(q).shape != (len(q), k + 1, 4, 4):
+        bad.append("frame_placements shape")
+    for ref in ("world", "local", "local_world_aligned"):
+        J = dyn.frame_jacobian(q, k, ref)
+        if J.shape != (len(q), 6, dyn.nv):
+            bad.append(f"frame_jacobian shape ({ref})")
+            continue
+        vel = np.einsum("bij,bj->bi", J, v)
+        if _rel(dyn.frame_velocity(q, v, k, ref), vel) > tol:
+            bad.append(f"J v = frame velocity ({ref})")
+        acc = np.einsum("bij,bj->bi", J, a) + np.einsum("bij,bj->bi", dyn.frame_jacobian_time_derivative(q, v, k, ref), v)
+        got = dyn.frame_acceleration(q, v, a, k, ref, classical=ref == "local_world_aligned")
+        if _rel(got, acc) > tol:
+            bad.append(f"J a + J̇ v = frame acceleration ({ref})")
     return bad

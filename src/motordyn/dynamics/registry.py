@@ -73,6 +73,19 @@ class RobotSpec:
                        mimic={nm: x for nm, x in zip(m.body_names, m.mimic) if x is not None})
         return out
 
+    @property
+    def frame_names(self):
+        """The named frames of motordyn's reading (the URDF's links, bodies' own first), or ``None``.
+
+        A backend that reads the file itself looks these names up in its own model; their
+        placements are its own (:mod:`motordyn.model.frames`).
+
+        Returns
+        -------
+        tuple of str or None
+        """
+        return None if self.model is None else self.model.frame_names
+
 
 #: name → factory; the built-in backends first
 _FACTORIES = {"ga": "motordyn.dynamics.ga_backend:make", "pinocchio": "motordyn.dynamics.pinocchio_backend:make",
