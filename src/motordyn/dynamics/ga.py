@@ -25,7 +25,9 @@ from motordyn import algebra as ga
 from motordyn.algebra.screws import skew
 from motordyn.dynamics.base import Dynamics
 from motordyn.dynamics.ga_aba import ABA_MIN_DOF_NUMPY, aba_applies, aba_forward
+from motordyn.dynamics.ga_centroidal import GACentroidal
 from motordyn.dynamics.ga_derivatives import GADerivatives
+from motordyn.dynamics.ga_frames import GAFrames
 
 __all__ = ["GADynamics"]
 
@@ -64,7 +66,7 @@ def _mv(N, s):
     return np.einsum("bnij,bnj->bni", N, s)
 
 
-class GADynamics(GADerivatives, Dynamics):
+class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
     """Motor-algebra dynamics of a :class:`~motordyn.model.robot_model.RobotModel`, batch-vectorized.
 
     The only Python loops run over the bodies (forward and backward passes of the
@@ -76,12 +78,13 @@ class GADynamics(GADerivatives, Dynamics):
     """
 
     backend = "ga"
-    capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives"})
+    capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
+                              "centroidal", "centroidal_rate"})
 
     def __init__(self, model):
         super().__init__(model.joint_names, model.source, model.configuration_space(),
                          body_names=model.body_names, floating_base=model.floating_base,
-                         mimic=model.mimic_names)
+                         mimic=model.mimic_names, frame_names=model.frame_names)
         self.model = model
         self._shared = threading.local()          # one kinematics pass shared within a call
         self.parent = model.parent
