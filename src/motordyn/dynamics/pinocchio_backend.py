@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.pinocchio_frames import PinocchioCentroidal, PinocchioFrames, body_frames
 from motordyn.dynamics.solve import refuse, singular_states
 from motordyn.model.joints import Continuous, Floating, Planar, Prismatic, Revolute, Spherical
 
@@ -62,7 +63,7 @@ def joint_of(jm, lower=None, upper=None):
     return kinds[name]()
 
 
-class PinocchioDynamics(Dynamics):
+class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, Dynamics):
     """Dynamics computed by Pinocchio.
 
     Parameters
@@ -78,6 +79,10 @@ class PinocchioDynamics(Dynamics):
     body_names : sequence of str, optional
         The bodies as the caller orders them: must be Pinocchio's order (the default).
     source : str
+    frame_names : sequence of str, optional
+        The named frames (motordyn's reading: the URDF's links), each a ``BODY`` frame of
+        Pinocchio's model; default Pinocchio's body frames, each joint's own link first
+        (:func:`~motordyn.dynamics.pinocchio_frames.body_frames`).
 
     Raises
     ------
@@ -87,9 +92,10 @@ class PinocchioDynamics(Dynamics):
     """
 
     backend = "pinocchio"
-    capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives"})
+    capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
+                              "centroidal", "centroidal_rate"})
 
-    def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source=""):
+    def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source="", frame_names=None):
         self.model = model
         self._local = threading.local()                # this thread's pin.Data (``data``), never pickled
         mimic = self._mimic_map = dict(mimic or {})
@@ -118,14 +124,16 @@ class PinocchioDynamics(Dynamics):
             joints.append((j, iq, iv))
             layout[nm] = (iq, iv)
             iq, iv = iq + j.nq, iv + j.nv
+        frame_names, self._fids = body_frames(model, [jid[nm] for nm in body_names], frame_names, source)
         super().__init__(joint_names, source, joints, body_names=body_names,
-                         floating_base=any(j.kind == "floating" for j, _, _ in joints), mimic=tuple(mimic))
+                         floating_base=any(j.kind == "floating" for j, _, _ in joints), mimic=tuple(mimic),
+                         frame_names=frame_names)
         self.jid = [jid[nm] for nm in self.body_names]
         self._build_maps(jid, layout, mimic)
 
     @classmethod
     def from_urdf(cls, path, joint_names=None, *, gravity=None, floating_base=False, mimic=None,
-                  body_names=None, source=None):
+                  body_names=None, source=None, frame_names=None):
         """Pinocchio's ``buildModelFromUrdf`` (independent joints), optionally on a free-flyer root.
 
         Parameters
@@ -139,6 +147,7 @@ class PinocchioDynamics(Dynamics):
         body_names : sequence of str, optional
         source : str, optional
             What ``dyn.source`` and errors call the robot (default: ``path``).
+        frame_names : sequence of str, optional
 
         Returns
         -------
@@ -153,7 +162,7 @@ class PinocchioDynamics(Dynamics):
         if gravity is not None:
             model.gravity.linear = np.asarray(gravity, dtype=float)
         return cls(model, joint_names, mimic=mimic, body_names=body_names,
-                   source=str(path) if source is None else source)
+                   source=str(path) if source is None else source, frame_names=frame_names)
 
     @property
     def data(self):
@@ -202,7 +211,7 @@ class PinocchioDynamics(Dynamics):
     def _rebuild_args(self):
         """Pickled as its ``pin.Model`` (Pinocchio pickles it) and the joint order and coupling."""
         return (self.model, self.joint_names), dict(mimic=self._mimic_map, body_names=self.body_names,
-                                                     source=self.source)
+                                                     source=self.source, frame_names=self._frame_names)
 
     def _scaled(self, scale):
         other = object.__new__(type(self))
@@ -469,4 +478,4 @@ def make(spec):
         d = spec.description
         return PinocchioDynamics(d.pinocchio_model(spec.gravity), source=f"<builder {d.name}>")
     source = None if spec.model is None else spec.model.source          # as motordyn's reading names it
-    return PinocchioDynamics.from_urdf(spec.path, source=source, **spec.reading())
+    return PinocchioDynamics.from_urdf(spec.path, source=source, frame_names=spec.frame_names, **spec.reading())
