@@ -58,8 +58,10 @@ Terms
     vector-space joints, where ``mj_rne`` gives it exactly by polarization
     (:meth:`MujocoDynamics._coriolis`); on a floating base ``C v`` is not a Christoffel form
     in the quasi-velocities, so ``C``, ``∂T/∂q`` (and ``∂H/∂q``, ``ṗ``) are not provided and
-    the consistency suite reports them "not provided".  One state at a time; each thread has
-    its own ``MjData``.
+    the consistency suite reports them "not provided".  The named frames (every link is a
+    MuJoCo body) and the centre-of-mass terms come from MuJoCo's own functions
+    (:mod:`motordyn.dynamics.mujoco_frames`); ``Ȧg`` is not provided.  One state at a time;
+    each thread has its own ``MjData``.
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ import threading
 import numpy as np
 
 from motordyn.dynamics.base import Dynamics
+from motordyn.dynamics.mujoco_frames import MujocoCentroidal, MujocoFrames, frame_bodies
 from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute
 
 try:
@@ -97,7 +100,7 @@ def _rotations(quat):
                      2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1).reshape(-1, 3, 3)
 
 
-class MujocoDynamics(Dynamics):
+class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
     """Dynamics computed by MuJoCo (module docstring: settings, layouts, what it lacks).
 
     Parameters
@@ -110,6 +113,9 @@ class MujocoDynamics(Dynamics):
     source : str
     clamped : tuple of (str, str)
         Bodies whose mass or inertia MuJoCo changed, and how.
+    frame_names : sequence of str, optional
+        The named frames (the URDF's links), each a MuJoCo body; default the joints' bodies,
+        then every other body (:mod:`motordyn.dynamics.mujoco_frames`).
 
     Attributes
     ----------
@@ -118,9 +124,10 @@ class MujocoDynamics(Dynamics):
     """
 
     backend = "mujoco"
-    capabilities = frozenset({"body_terms", "placements", "energies"})
+    capabilities = frozenset({"body_terms", "placements", "energies", "frames", "centroidal"})
 
-    def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source="", clamped=()):
+    def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source="", clamped=(),
+                 frame_names=None):
         _require()
         self.model, self.clamped, self._local = model, tuple(clamped), threading.local()   # (MjData, not pickled)
         mimic = self._mimic_map = dict(mimic or {})
@@ -150,8 +157,11 @@ class MujocoDynamics(Dynamics):
             joints.append((kind, iq, iv))
             layout[nm] = (iq, iv)
             iq, iv = iq + kind.nq, iv + kind.nv
+        bid = [int(model.jnt_bodyid[jid[nm]]) for nm in body_names]
+        frame_names, self._fbid = frame_bodies(model, bid, frame_names, source)
         super().__init__(joint_names, source, joints, body_names=body_names,
-                         floating_base=any(k.kind == "floating" for k, _, _ in joints), mimic=tuple(mimic))
+                         floating_base=any(k.kind == "floating" for k, _, _ in joints), mimic=tuple(mimic),
+                         frame_names=frame_names)
         if self.cspace.euclidean:                    # C by polarization (exact; ``_coriolis``)
             self.capabilities = type(self).capabilities | {"coriolis"}
         self.bid = np.array([model.jnt_bodyid[jid[nm]] for nm in self.body_names], dtype=int)
@@ -159,7 +169,7 @@ class MujocoDynamics(Dynamics):
 
     @classmethod
     def from_urdf(cls, path, joint_names=None, *, gravity=(0.0, 0.0, -9.81), floating_base=False, mimic=None,
-                  body_names=None, balanceinertia=False):
+                  body_names=None, balanceinertia=False, frame_names=None):
         """MuJoCo's URDF importer on ``path`` (:func:`urdf_for_mujoco`), optionally on a free joint.
 
         Parameters
@@ -173,6 +183,7 @@ class MujocoDynamics(Dynamics):
         body_names : sequence of str, optional
         balanceinertia : bool
             Let MuJoCo balance inertias that violate the triangle inequality (listed in ``clamped``).
+        frame_names : sequence of str, optional
 
         Returns
         -------
@@ -180,7 +191,8 @@ class MujocoDynamics(Dynamics):
         """
         _require()
         model, clamped = compile_urdf(urdf_for_mujoco(path, balanceinertia), str(path), gravity, floating_base)
-        return cls(model, joint_names, mimic=mimic, body_names=body_names, source=str(path), clamped=clamped)
+        return cls(model, joint_names, mimic=mimic, body_names=body_names, source=str(path), clamped=clamped,
+                   frame_names=frame_names)
 
     @property
     def data(self):
@@ -215,7 +227,8 @@ class MujocoDynamics(Dynamics):
     def _rebuild_args(self):
         """Pickled as its ``MjModel`` (MuJoCo pickles it) and the joint order and coupling."""
         return (self.model, self.joint_names), dict(mimic=self._mimic_map, body_names=self.body_names,
-                                                     source=self.source, clamped=self.clamped)
+                                                     source=self.source, clamped=self.clamped,
+                                                     frame_names=self._frame_names)
 
     def _scaled(self, scale):
         other = object.__new__(type(self))
@@ -441,4 +454,4 @@ def make(spec):
     _require()
     if spec.path is None:
         raise ValueError(f"backend 'mujoco' reads URDF files; {spec.source!r} is built in code")
-    return MujocoDynamics.from_urdf(spec.path, **spec.reading())
+    return MujocoDynamics.from_urdf(spec.path, frame_names=spec.frame_names, **spec.reading())
