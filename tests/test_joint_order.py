@@ -20,6 +20,7 @@ from motordyn.dynamics.pinocchio_backend import PinocchioDynamics
 from motordyn.model.joint_order import permutation, reorder_q, reorder_v
 from motordyn.model.robots import resolve_with_flag
 from motordyn.model.urdf import read_urdf
+from pin_support import pin_layout as _pin_layout, pinocchio_model as _pinocchio
 
 RTOL = 1e-9
 #: every example-robot-data robot described by URDF (as tests/test_consistency.py enumerates them)
@@ -38,52 +39,8 @@ def _is_tree(name):
 TREES = [name for name in ERD if _is_tree(name)]
 
 
-def _pinocchio(name):
-    path, ff = resolve_with_flag(name)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer()) if ff else \
-            pin.buildModelFromUrdf(str(path))
-
-
 def _close(x, ref):
     return np.abs(x - ref).max() <= RTOL * np.abs(ref).max()
-
-
-def _pin_layout(dyn, pm, q, v):
-    """motordyn's ``(q, v)`` in Pinocchio's layout, walking both in one order (no name lookup).
-
-    Joint by joint, in order: a continuous or planar angle becomes ``(cos θ, sin θ)`` and a
-    coupled mimic joint's coordinate is inserted (Pinocchio's model has it independent);
-    every other block is copied where the cursor stands.  Also returns ``G``, Pinocchio's
-    ``v = G v_ours``.
-    """
-    model = dyn.model
-    own = {nm: (iq, iv) for nm, (_, iq, iv) in zip(dyn.joint_names, dyn.cspace.joints)}
-    mimic = dict(zip(model.body_names, model.mimic))
-    qp, G, iq, iv = [], np.zeros((pm.nv, dyn.nv)), 0, 0
-    for k in range(1, pm.njoints):
-        jm, nm = pm.joints[k], pm.names[k]
-        if mimic[nm] is not None:
-            m = mimic[nm]
-            lq, lv = own[m.leader]
-            th = m.multiplier * q[lq] + m.offset
-            G[jm.idx_v, lv] = m.multiplier
-        else:
-            assert dyn.joint_names[len([n for n in pm.names[1:k] if mimic[n] is None])] == nm
-            nq, nv = dyn.cspace.joints[list(own).index(nm)][0].nq, jm.nv
-            assert own[nm] == (iq, iv)                      # the cursor stands on this joint
-            G[jm.idx_v:jm.idx_v + nv, iv:iv + nv] = np.eye(nv)
-            th = q[iq:iq + nq]
-            iq, iv = iq + nq, iv + nv
-        if jm.shortname() == "JointModelPlanar":
-            qp.append(np.r_[th[:2], np.cos(th[2]), np.sin(th[2])])
-        elif jm.nq == 2:
-            qp.append(np.r_[np.cos(th), np.sin(th)].ravel())
-        else:
-            qp.append(np.atleast_1d(th))
-    assert (iq, iv) == (dyn.nq, dyn.nv)
-    return np.concatenate(qp), G @ v, G
 
 
 def test_the_rule_on_a_crafted_tree(tmp_path):
