@@ -18,10 +18,11 @@ __all__ = ["MODULES", "public_objects", "missing_docstrings", "render"]
 MODULES = ("motordyn",
            "motordyn.algebra", "motordyn.algebra.screws",
            "motordyn.model.joints", "motordyn.model.robot_model", "motordyn.model.configuration",
-           "motordyn.model.joint_order",
+           "motordyn.model.joint_order", "motordyn.model.frames",
            "motordyn.model.urdf", "motordyn.model.builder", "motordyn.model.robots", "motordyn.model.random_urdf",
            "motordyn.dynamics", "motordyn.dynamics.registry", "motordyn.dynamics.batch", "motordyn.dynamics.solve",
            "motordyn.dynamics.inputs", "motordyn.dynamics.conformance", "motordyn.dynamics.loading",
+           "motordyn.dynamics.frames",
            "motordyn.dynamics.ga", "motordyn.dynamics.ga_backend",
            "motordyn.dynamics.fast", "motordyn.dynamics.pinocchio_backend",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
@@ -47,7 +48,8 @@ def public_objects():
     -------
     list of tuple
         Public means listed in a module's ``__all__``; for classes, every attribute whose
-        name does not start with ``_`` and that the class itself defines.
+        name does not start with ``_`` and that the class itself defines, or takes from a
+        mixin of a private module (the methods of ``Dynamics``).
     """
     out = []
     for mod in _modules():
@@ -59,10 +61,24 @@ def public_objects():
                 continue
             out.append((f"{mod.__name__}.{name}", obj))
             if inspect.isclass(obj):
-                for attr, member in vars(obj).items():
+                for attr, member in _members(obj).items():
                     if attr.startswith("_") or not (callable(member) or isinstance(member, (property, classmethod, staticmethod))):
                         continue
                     out.append((f"{mod.__name__}.{name}.{attr}", getattr(obj, attr)))
+    return out
+
+
+def _members(cls):
+    """What ``cls`` defines itself, and what it takes from the mixins of motordyn's private modules
+    that follow it in its MRO (``Dynamics``'s public methods live in ``motordyn.dynamics._interface*``;
+    a subclass of ``Dynamics`` does not repeat them)."""
+    out = dict(vars(cls))
+    for base in cls.__mro__[1:]:                       # the first definition is the one that counts
+        if not (base.__module__.startswith("motordyn.")
+                and any(p.startswith("_") for p in base.__module__.split("."))):
+            break
+        for attr, member in vars(base).items():
+            out.setdefault(attr, member)
     return out
 
 
