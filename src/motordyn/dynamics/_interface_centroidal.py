@@ -76,6 +76,7 @@ class CentroidalInterface:
         Parameters
         ----------
         q : array_like, shape (nq,) or (B, nq)
+            One configuration, or a batch.
 
         Returns
         -------
@@ -96,6 +97,7 @@ class CentroidalInterface:
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
+            Joint velocities (a floating base's in its own frame).
 
         Returns
         -------
@@ -116,6 +118,7 @@ class CentroidalInterface:
         Returns
         -------
         ndarray, shape (3, nv) or (B, 3, nv)
+            World axes, one column per velocity coordinate.
         """
         self._with_mass("centroidal", "the centre-of-mass Jacobian")
         return self._call(self._com_jacobian, q=q)
@@ -132,6 +135,7 @@ class CentroidalInterface:
         Returns
         -------
         ndarray, shape (6, nv) or (B, 6, nv)
+            Rows: linear momentum, then angular momentum about the centre of mass.
         """
         self._with_mass("centroidal", "the centroidal momentum matrix")
         return self._call(self._centroidal_map, q=q)
@@ -145,6 +149,7 @@ class CentroidalInterface:
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
+            Joint velocities; ``hg`` is linear in them.
 
         Returns
         -------
@@ -166,10 +171,12 @@ class CentroidalInterface:
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
+            The velocity along which ``Ag`` changes.
 
         Returns
         -------
         ndarray, shape (6, nv) or (B, 6, nv)
+            ``d/dt Ag(q(t))`` at ``q̇ = v``.
         """
         self._with_mass("centroidal_rate", "the centroidal map's time derivative")
         return self._call(self._centroidal_map_rate, q=q, v=v)

@@ -92,12 +92,15 @@ class FrameInterface:
         Parameters
         ----------
         q : array_like, shape (nq,) or (B, nq)
+            One configuration, or a batch.
         frame : str or int
+            A name of :attr:`frame_names`, or its index.
             A name of :attr:`frame_names`, or its index.
 
         Returns
         -------
         ndarray, shape (4, 4) or (B, 4, 4)
+            World from frame: the frame's axes in the world, and its origin.
         """
         k = self.frame_index(frame)
         return self._call(lambda q: self._frame_placement(q, k), q=q)
@@ -114,6 +117,7 @@ class FrameInterface:
         Returns
         -------
         ndarray, shape (n_frames, 4, 4) or (B, n_frames, 4, 4)
+            One placement per frame, in the order of :attr:`frame_names`.
         """
         if "frames" not in self.capabilities:
             self._need("frames", "frame placements")
@@ -133,10 +137,12 @@ class FrameInterface:
         q : array_like, shape (nq,) or (B, nq)
         frame : str or int
         reference : {"local_world_aligned", "world", "local"}
+            Where and in which axes the Jacobian's rows are taken.
 
         Returns
         -------
         ndarray, shape (6, nv) or (B, 6, nv)
+            Rows ``[v; ω]``, one column per velocity coordinate.
         """
         k, ref = self._frame_reference(frame, reference)
         return self._call(lambda q: self._frame_jacobian(q, k, ref), q=q)
@@ -148,8 +154,10 @@ class FrameInterface:
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
+            Joint velocities (a floating base's in its own frame).
         frame : str or int
         reference : {"local_world_aligned", "world", "local"}
+            Where and in which axes the velocity is expressed.
 
         Returns
         -------
@@ -174,11 +182,14 @@ class FrameInterface:
         v, a : array_like, shape (nv,) or (B, nv)
         frame : str or int
         reference : {"local_world_aligned", "world", "local"}
+            Where and in which axes the acceleration is expressed.
         classical : bool
+            Add ``ω × v`` to the linear part (the acceleration of the frame's origin).
 
         Returns
         -------
         ndarray, shape (6,) or (B, 6)
+            Linear (m/s²), then angular (rad/s²).
         """
         (k, ref), cl = self._frame_reference(frame, reference), classical_flag(classical)
         return self._call(lambda q, v, a: self._frame_acceleration(q, v, a, k, ref, cl), q=q, v=v, a=a)
@@ -194,12 +205,15 @@ class FrameInterface:
         ----------
         q : array_like, shape (nq,) or (B, nq)
         v : array_like, shape (nv,) or (B, nv)
+            The velocity along which ``J`` changes.
         frame : str or int
         reference : {"local_world_aligned", "world", "local"}
+            The reference of the Jacobian that is differentiated.
 
         Returns
         -------
         ndarray, shape (6, nv) or (B, 6, nv)
+            ``d/dt J(q(t))`` at ``q̇ = v``, rows ``[v; ω]``.
         """
         k, ref = self._frame_reference(frame, reference)
         return self._call(lambda q, v: self._frame_jacobian_dot(q, v, k, ref), q=q, v=v)
