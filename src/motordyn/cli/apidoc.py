@@ -18,11 +18,12 @@ __all__ = ["MODULES", "public_objects", "missing_docstrings", "render"]
 MODULES = ("motordyn",
            "motordyn.algebra", "motordyn.algebra.screws",
            "motordyn.model.joints", "motordyn.model.robot_model", "motordyn.model.configuration",
-           "motordyn.model.joint_order",
+           "motordyn.model.joint_order", "motordyn.model.frames",
            "motordyn.model.urdf", "motordyn.model.builder", "motordyn.model.robots", "motordyn.model.random_urdf",
            "motordyn.dynamics", "motordyn.dynamics.contract.registry", "motordyn.dynamics.contract.batch",
            "motordyn.dynamics.contract.solve", "motordyn.dynamics.contract.inputs",
            "motordyn.dynamics.contract.conformance", "motordyn.dynamics.contract.loading",
+           "motordyn.dynamics.contract.frames",
            "motordyn.dynamics.ga.reference", "motordyn.dynamics.ga.backend",
            "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.backends.pinocchio",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
@@ -48,7 +49,8 @@ def public_objects():
     -------
     list of tuple
         Public means listed in a module's ``__all__``; for classes, every attribute whose
-        name does not start with ``_`` and that the class itself defines.
+        name does not start with ``_`` and that the class itself defines, or takes from a
+        mixin of a private module (the methods of ``Dynamics``).
     """
     listed = []
     for mod in _modules():
