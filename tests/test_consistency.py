@@ -13,7 +13,11 @@ ERD = sorted(name for name, L in ROBOTS.items() if L.urdf_filename)
 BUNDLED = ["planar_2dof", "spherical_4dof", "spherical_4dof_regularized"]
 TERMS = {"body placements", "world twists s_j", "tau", "M", "C", "C v", "g", "forward dynamics",
          "p", "body momenta P_j", "T", "V", "H", "H_j (local)", "ΣH_j - H", "dH/dp", "dH/dq",
-         "p dot", "dτ/dq", "dτ/dv", "dq̈/dq", "dq̈/dv", "J (world)", "J dot (world)", "d²H/d(q, p)²"}
+         "p dot", "dτ/dq", "dτ/dv", "dq̈/dq", "dq̈/dv", "J (world)", "J dot (world)", "d²H/d(q, p)²",
+         # the whole-body rows (motordyn.analysis.whole_body)
+         "frame placements", "frame J (3 references)", "frame velocity", "frame acceleration",
+         "frame acceleration (classical)", "frame J dot", "total mass", "CoM", "CoM velocity", "CoM Jacobian",
+         "Ag", "hg", "Ag dot"}
 
 
 def assert_passes(report):
@@ -109,7 +113,25 @@ def test_suite_catches_a_wrong_model(tmp_path, monkeypatch):
     report = compare("planar_2dof", states=4, seed=0)
     failed = {r.term for r in report.rows if not r.passed}
     assert not report.passed and "FAIL" in report.format()
-    assert {"tau", "M", "g", "V", "H"} <= failed and "body placements" not in failed
+    assert {"tau", "M", "g", "V", "H", "total mass", "CoM", "Ag", "hg"} <= failed
+    assert not failed & {"body placements", "frame placements", "frame J (3 references)", "frame velocity"}
+
+
+def test_suite_catches_a_wrong_frame(monkeypatch):
+    """A frame Jacobian off in one entry, in one reference only, fails that row alone."""
+    from motordyn.dynamics.ga.reference import GADynamics
+
+    real = GADynamics.frame_jacobian
+
+    def off(self, q, frame, reference="local_world_aligned"):
+        J = real(self, q, frame, reference)
+        if reference == "local" and self.frame_index(frame) == len(self.frame_names) - 1:
+            J = J.copy()
+            J[..., 4, 0] += 1e-6
+        return J
+    monkeypatch.setattr(GADynamics, "frame_jacobian", off)
+    report = compare("ur5", states=3, seed=0)
+    assert {r.term for r in report.rows if not r.passed} == {"frame J (3 references)"}
 
 
 def test_report_json_roundtrip():

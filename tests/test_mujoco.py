@@ -20,6 +20,8 @@ HERE = Path(__file__).parent / "urdf_mujoco"
 THREE = ("ga", "pinocchio", "mujoco")
 #: what MuJoCo does not provide on a floating base (C is not a Christoffel form in quasi-velocities)
 FLOATING_LACKS = {"C", "C v", "dH/dp", "dH/dq", "p dot"}
+#: what MuJoCo does not provide on any robot (capability centroidal_rate)
+LACKS = {"Ag dot"}
 FLOOR = "1e-15"
 
 
@@ -33,7 +35,8 @@ def assert_agree(report, floating=False):
     assert not bad, f"{report.source}: " + "; ".join(bad)
     k = [i for i, p in enumerate(report.pairs) if "mujoco" in p]
     lacking = {r.term for r in report.rows if any(r.status[i] == "not provided" for i in k)}
-    assert lacking == (FLOATING_LACKS if floating else set())
+    assert lacking == LACKS | (FLOATING_LACKS if floating else set())
+    assert {"frame J (3 references)", "CoM", "Ag"} <= {r.term for r in report.rows}
     ga_pin = report.pairs.index(("ga", "pinocchio"))
     assert all(r.status[ga_pin] in ("ok", "skipped") for r in report.rows)
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from motordyn.dynamics.contract.loading import load
 from motordyn.dynamics.contract.solve import singular_states
+from motordyn.analysis.whole_body import common_frames, frame_terms
 
 __all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "conditioning", "table"]
 
@@ -278,6 +279,10 @@ def _terms(ga, pin, q, v, a, tau):
     ]
 
 
+def _bind(fn, dyn, q, v, a, tau):
+    return lambda: fn(dyn, q, v, a, tau)
+
+
 def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=None, mimic="couple"):
     """Evaluate both backends at seeded random states, term by term.
 
@@ -311,7 +316,9 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=N
     q, v, a, tau = random_states(ga, states, seed)
     bad, meta["cond"], meta["note"] = conditioning(ga, pin.mass_matrix(q))
     rows = []
-    for term, ref, cap, solve, f_ga, f_ref in _terms(ga, pin, q, v, a, tau):
+    whole_body = [(term, ref, cap, solve, _bind(fn, ga, q, v, a, tau), _bind(fn, pin, q, v, a, tau))
+                  for term, ref, cap, solve, fn in frame_terms(common_frames((ga, pin)))]
+    for term, ref, cap, solve, f_ga, f_ref in _terms(ga, pin, q, v, a, tau) + whole_body:
         if cap is not None and not (ga.provides(cap) and pin.provides(cap)):
             rows.append(Row(term, ref, float("nan"), float("nan"), tol, "not provided"))
         elif solve and bad.any():

@@ -19,6 +19,7 @@ from itertools import combinations
 import numpy as np
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, conditioning, random_states, table
+from motordyn.analysis.whole_body import common_frames, frame_terms
 from motordyn.dynamics.contract.base import NotProvidedError
 from motordyn.dynamics.contract.loading import load
 
@@ -218,7 +219,8 @@ def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, to
     bad, cond, note = conditioning(ref, ref.mass_matrix(q))
     meta.update(cond=cond, note=note)
     rows = []
-    for term, cap, solve, fn in TERMS:
+    whole_body = tuple((term, cap, solve, fn) for term, _, cap, solve, fn in frame_terms(common_frames(dyns)))
+    for term, cap, solve, fn in TERMS + whole_body:
         t = tol * cond[1] if solve else tol
         if solve and bad.any():
             rows.append(PairRow(term, t, solve, (float("nan"),) * len(pairs), ("skipped",) * len(pairs)))

@@ -1,0 +1,88 @@
+"""The whole-body rows of the consistency suite: named frames, the centre of mass and the centroidal momentum.
+
+Each row evaluates one term on one backend, at every frame that the compared backends all name
+and in the three references (``world``, ``local``, ``local_world_aligned``) stacked, so one
+row covers the term entirely.  :func:`frame_terms` returns them in the form of
+:data:`motordyn.analysis.crosscheck.TERMS`; :func:`motordyn.analysis.consistency.compare` adds
+them to its GA-against-Pinocchio rows and :func:`~motordyn.analysis.crosscheck.compare_backends`
+to its pairs.  The frames compared are those of the first backend that every other backend
+that provides frames names too (MuJoCo names its bodies only: a URDF link fixed to its parent
+is merged into that body).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from motordyn.dynamics.contract.frames import REFERENCES
+
+__all__ = ["frame_terms", "common_frames"]
+
+
+def common_frames(dyns):
+    """The frame names of ``dyns[0]`` that every backend of ``dyns`` providing frames names too.
+
+    Parameters
+    ----------
+    dyns : sequence of Dynamics
+
+    Returns
+    -------
+    tuple of str
+        Empty where no backend provides frames.
+    """
+    named = [set(d.frame_names) for d in dyns if d.provides("frames")]
+    if not named or not dyns[0].provides("frames"):
+        return ()
+    return tuple(f for f in dyns[0].frame_names if all(f in n for n in named))
+
+
+def _per_frame(frames, fn):
+    """``fn(frame, reference)`` for every frame and reference, stacked: axes (batch, frame, reference, ...)."""
+    return np.stack([np.stack([fn(f, r) for r in REFERENCES], 1) for f in frames], 1)
+
+
+def frame_terms(frames):
+    """The whole-body rows on the frames ``frames``.
+
+    Parameters
+    ----------
+    frames : sequence of str
+        Frame names every compared backend has (:func:`common_frames`); no frame rows if empty.
+
+    Returns
+    -------
+    tuple
+        ``(term, Pinocchio's routine, capability, solves with M?, fn(dyn, q, v, a, tau))`` per row.
+    """
+    frames = tuple(frames)
+    rows = []
+    if frames:
+        rows += [
+            ("frame placements", "updateFramePlacements: oMf", "frames", False,
+             lambda d, q, v, a, t: np.stack([d.frame_placement(q, f) for f in frames], 1)),
+            ("frame J (3 references)", "computeFrameJacobian", "frames", False,
+             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_jacobian(q, f, r))),
+            ("frame velocity", "getFrameVelocity", "frames", False,
+             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_velocity(q, v, f, r))),
+            ("frame acceleration", "getFrameAcceleration", "frames", False,
+             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_acceleration(q, v, a, f, r))),
+            ("frame acceleration (classical)", "getFrameClassicalAcceleration", "frames", False,
+             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_acceleration(q, v, a, f, r, True))),
+            ("frame J dot", "getFrameJacobianTimeVariation", "frames", False,
+             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_jacobian_time_derivative(q, v, f, r))),
+        ]
+    rows += [
+        ("total mass", "computeTotalMass", "centroidal", False,
+         lambda d, q, v, a, t: np.full(len(q), d.total_mass)),
+        ("CoM", "centerOfMass(q)", "centroidal", False, lambda d, q, v, a, t: d.center_of_mass(q)),
+        ("CoM velocity", "centerOfMass(q, v): vcom", "centroidal", False,
+         lambda d, q, v, a, t: d.com_velocity(q, v)),
+        ("CoM Jacobian", "jacobianCenterOfMass", "centroidal", False, lambda d, q, v, a, t: d.com_jacobian(q)),
+        ("Ag", "ccrba", "centroidal", False, lambda d, q, v, a, t: d.centroidal_momentum_matrix(q)),
+        ("hg", "computeCentroidalMomentum", "centroidal", False,
+         lambda d, q, v, a, t: d.centroidal_momentum(q, v)),
+        ("Ag dot", "computeCentroidalMapTimeVariation", "centroidal_rate", False,
+         lambda d, q, v, a, t: d.centroidal_map_time_derivative(q, v)),
+    ]
+    return tuple(rows)
