@@ -1,8 +1,11 @@
 """The whole-body rows of the consistency suite: named frames, the centre of mass and the centroidal momentum.
 
-Each row evaluates one term on one backend, at every frame that the compared backends all name
-and in the three references (``world``, ``local``, ``local_world_aligned``) stacked, so one
-row covers the term entirely.  :func:`frame_terms` returns them in the form of
+Each row evaluates one term on one backend, in the three references (``world``, ``local``,
+``local_world_aligned``) stacked.  The placements row covers every frame that the compared
+backends all name; the Jacobian, velocity, acceleration and Jacobian-rate rows cover
+:data:`SAMPLED` of them, evenly spaced in the list and always with its last (a frame call
+recomputes the kinematics: 9 ms for 4 states on romeo's 82 frames on the GA's numpy frames,
+so all of them would take 70 s a robot).  :func:`frame_terms` returns them in the form of
 :data:`motordyn.analysis.crosscheck.TERMS`; :func:`motordyn.analysis.consistency.compare` adds
 them to its GA-against-Pinocchio rows and :func:`~motordyn.analysis.crosscheck.compare_backends`
 to its pairs.  The frames compared are those of the first backend that every other backend
@@ -16,7 +19,10 @@ import numpy as np
 
 from motordyn.dynamics.contract.frames import REFERENCES
 
-__all__ = ["frame_terms", "common_frames"]
+__all__ = ["frame_terms", "common_frames", "sampled", "SAMPLED"]
+
+#: how many frames the Jacobian, velocity, acceleration and Jacobian-rate rows sample
+SAMPLED = 6
 
 
 def common_frames(dyns):
@@ -35,6 +41,24 @@ def common_frames(dyns):
     if not named or not dyns[0].provides("frames"):
         return ()
     return tuple(f for f in dyns[0].frame_names if all(f in n for n in named))
+
+
+def sampled(frames, k=SAMPLED):
+    """``k`` of ``frames``, evenly spaced, the last included (all of them if there are at most ``k``).
+
+    Parameters
+    ----------
+    frames : sequence of str
+    k : int, optional
+
+    Returns
+    -------
+    tuple of str
+    """
+    frames = tuple(frames)
+    if len(frames) <= k:
+        return frames
+    return tuple(frames[i] for i in np.unique(np.linspace(len(frames) - 1, 0, k).round().astype(int)))
 
 
 def _per_frame(frames, fn):
@@ -56,21 +80,23 @@ def frame_terms(frames):
         ``(term, Pinocchio's routine, capability, solves with M?, fn(dyn, q, v, a, tau))`` per row.
     """
     frames = tuple(frames)
+    some = sampled(frames)
+    of = f" ({len(some)} of {len(frames)} frames)" if len(some) < len(frames) else ""
     rows = []
     if frames:
         rows += [
             ("frame placements", "updateFramePlacements: oMf", "frames", False,
-             lambda d, q, v, a, t: np.stack([d.frame_placement(q, f) for f in frames], 1)),
-            ("frame J (3 references)", "computeFrameJacobian", "frames", False,
-             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_jacobian(q, f, r))),
-            ("frame velocity", "getFrameVelocity", "frames", False,
-             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_velocity(q, v, f, r))),
-            ("frame acceleration", "getFrameAcceleration", "frames", False,
-             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_acceleration(q, v, a, f, r))),
-            ("frame acceleration (classical)", "getFrameClassicalAcceleration", "frames", False,
-             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_acceleration(q, v, a, f, r, True))),
-            ("frame J dot", "getFrameJacobianTimeVariation", "frames", False,
-             lambda d, q, v, a, t: _per_frame(frames, lambda f, r: d.frame_jacobian_time_derivative(q, v, f, r))),
+             lambda d, q, v, a, t: d.frame_placements(q)[:, [d.frame_index(f) for f in frames]]),
+            ("frame J (3 references)", "computeFrameJacobian" + of, "frames", False,
+             lambda d, q, v, a, t: _per_frame(some, lambda f, r: d.frame_jacobian(q, f, r))),
+            ("frame velocity", "getFrameVelocity" + of, "frames", False,
+             lambda d, q, v, a, t: _per_frame(some, lambda f, r: d.frame_velocity(q, v, f, r))),
+            ("frame acceleration", "getFrameAcceleration" + of, "frames", False,
+             lambda d, q, v, a, t: _per_frame(some, lambda f, r: d.frame_acceleration(q, v, a, f, r))),
+            ("frame acceleration (classical)", "getFrameClassicalAcceleration" + of, "frames", False,
+             lambda d, q, v, a, t: _per_frame(some, lambda f, r: d.frame_acceleration(q, v, a, f, r, True))),
+            ("frame J dot", "getFrameJacobianTimeVariation" + of, "frames", False,
+             lambda d, q, v, a, t: _per_frame(some, lambda f, r: d.frame_jacobian_time_derivative(q, v, f, r))),
         ]
     rows += [
         ("total mass", "computeTotalMass", "centroidal", False,
