@@ -43,6 +43,7 @@ except ImportError:                                          # a checkout, not i
 import numba
 import pinocchio as pin
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn.bench._batch_api import PinBatch, has_batch_api
 
 B = 10_000

@@ -33,6 +33,7 @@ except ImportError:                                   # a checkout without insta
 import numba
 import pinocchio as pin
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn.model.random_urdf import write_random_urdf
 
 

@@ -15,6 +15,7 @@ import timeit
 import numba
 import numpy as np
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn import load
 from motordyn.dynamics.ga.compiled import driver as fast_driver
 

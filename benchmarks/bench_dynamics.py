@@ -19,6 +19,8 @@ try:
 except ImportError:                       # running from a checkout without installing
     sys.path.insert(0, str(ROOT / "src"))
 
+import os
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn import bench  # noqa: E402
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -25,6 +25,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 import motordyn
 
 warnings.simplefilter("ignore")

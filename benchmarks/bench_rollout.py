@@ -15,6 +15,7 @@ import math
 import os
 import time
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

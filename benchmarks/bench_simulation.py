@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn.control import experiments
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -4,6 +4,8 @@ Best of 5 timings per row, in µs per call; run ``python benchmarks/bench_terms.
 """
 import time, numpy as np, warnings, sys
 warnings.simplefilter("ignore")
+import os
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 import motordyn
 def best(f, n=200):
     f(); ts=[]

@@ -16,6 +16,8 @@ import argparse
 import math
 import sys
 
+import os
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

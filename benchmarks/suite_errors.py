@@ -13,6 +13,8 @@ import warnings
 
 import numpy as np
 
+import os
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn.analysis.consistency import compare
 from motordyn.model.random_urdf import write_random_urdf
 

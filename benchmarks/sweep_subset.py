@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+import os
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 from motordyn import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -2,8 +2,13 @@
 
 import contextlib
 import io
+import os
 
 import pytest
+
+# The tests check the compiled kernels, so they compile at their first call and wait, in this
+# process and in every process it starts (tests/test_background.py checks the background mode)
+os.environ.setdefault("MOTORDYN_COMPILE", "foreground")
 
 
 @pytest.fixture(scope="session")

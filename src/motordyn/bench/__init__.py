@@ -58,6 +58,7 @@ from __future__ import annotations
 import tempfile
 import time
 
+from motordyn.dynamics.ga.compiled.background import foreground
 from motordyn.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MEMORY_BATCH, MEMORY_N,
                       MEMORY_OPS, OPS, QUICK_BATCHES, QUICK_MAX_BATCH, QUICK_ROBOTS)
 from motordyn.bench import _batch_api
@@ -73,6 +74,7 @@ __all__ = ["OPS", "FULL_ROBOTS", "QUICK_ROBOTS", "FULL_BATCHES", "QUICK_BATCHES"
 
 
 # ---------------------------------------------------------------------------- run
+@foreground()                     # timings and long runs wait for the compiled kernels
 def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0, repeat=None,
         min_time=None, iface_max_batch=100, numpy_reference=("ur5",), memory=None,
         cold_compile=None, progress=None):

@@ -79,7 +79,19 @@ def _check(args):
         bad = [r.source for r in reports if not r.passed]
         print(f"\n{len(reports) - len(bad)}/{len(reports)} robots pass every term"
               + (f"; failing: {', '.join(bad)}" if bad else ""))
+        _note_compiling()
     return EXIT_OK if all(r.passed for r in reports) else EXIT_FAILED
+
+
+def _note_compiling():
+    """Say which GA terms the numpy reference computed while their kernels compile in the background."""
+    background = sys.modules.get("motordyn.dynamics.ga.compiled.background")
+    terms = background.compiling() if background is not None else []
+    if terms:
+        print(f"note: {len(terms)} of the GA backend's compiled kernels were not in numba's cache yet: the numpy "
+              "reference computed their terms while a background process compiles them (minutes). Run "
+              "motordyn check again then to check the compiled kernels too, or run it with "
+              "MOTORDYN_COMPILE=foreground to wait for them")
 
 
 # ------------------------------------------------------------------------------ simulate

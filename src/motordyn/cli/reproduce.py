@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from motordyn.dynamics.ga.compiled.background import foreground
 from motordyn import ARTICLE
 
 __all__ = ["FIGURES", "COMPARISONS_DIR", "QUICK_FIDELITY", "run_figure", "run"]
@@ -115,6 +116,7 @@ def _index(out, quick):
     (out / "index.md").write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
 
 
+@foreground()                     # timings and long runs wait for the compiled kernels
 def run(out_dir="motordyn-results", quick=False, executor=None, progress=None, log=None):
     """Run every comparison and write the figures, tables and ``index.md`` to ``out_dir``.
 

@@ -34,6 +34,7 @@ from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_ener
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
 from motordyn.dynamics.ga.compiled.driver import KernelFallbackWarning, FastGADynamics
+from motordyn.dynamics.ga.compiled import background
 from motordyn.dynamics.ga.compiled.kernel_cache import first_call
 from motordyn.dynamics.ga.compiled.kernels_algebra import CACHE, renamed, source_tag
 from motordyn.dynamics.ga.compiled.kernels import hamilton_lane, momenta1, subtree_masses
@@ -241,8 +242,13 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
            np.zeros(0) if sat is None else _arg(sat), float(dt), steps,
            float(max_velocity), MAX_CONDITION, plant._rb, controller.model._rb, np.empty((0, 8)),
            rec.Q, rec.V, rec.X, rec.U, stop)
+    first = not _KERNEL.signatures
+    if first and background.pending(_KERNEL, (code, *out), (__name__, "_KERNEL"), "rollout"):
+        return python()                                 # compiling in the background
     try:
         bad = first_call(_KERNEL, (code, *out), "rollout")
+        if first:
+            background.mark(_KERNEL, (code, *out))
     except Exception as e:                              # noqa: BLE001 - any compile failure falls back
         if _KERNEL.signatures:
             raise

@@ -1,14 +1,16 @@
 """Compile every numba kernel of the GA backend and of the compiled closed loop into numba's on-disk cache: ``motordyn warmup``.
 
-A fresh install has no compiled kernels: each one compiles at its first use in a process (3 to
-35 s apiece on a 2-core machine, about 2.5 min for all of them).  :func:`warm` compiles them all
+A fresh install has no compiled kernels: each one compiles at its first use (tens of seconds
+apiece on a 2-core machine; all of them took 661-723 s by ``motordyn warmup`` on an idle one).  :func:`warm` compiles them all
 ahead of use, spread over worker processes (numba compiles on one core per process), and
 leaves them in numba's cache (next to the package's sources, or in ``NUMBA_CACHE_DIR``); every
 later process loads them from there in well under a second each.  The compiled code does not
 depend on the robot (every robot's constant arrays have the same types), so one small robot
 warms them all.
 
-The README's install command runs it once, after ``pip install``.  It lives in the control layer,
+It is optional: a kernel missing from the cache is compiled in the background at its first use
+(:mod:`motordyn.dynamics.ga.compiled.background`), the numpy reference answering meanwhile;
+``motordyn warmup`` fills the cache ahead of use, for a server.  It lives in the control layer,
 the lowest that sees both the dynamics kernels and the compiled closed loop
 (:mod:`motordyn.control.rollout`) it warms.
 """
@@ -100,6 +102,13 @@ def warm_task(task):
     """
     if task not in TASKS:
         raise ValueError(f"task: unknown warm-up task {task!r}; expected one of {', '.join(TASKS)}")
+    from motordyn.dynamics.ga.compiled.background import foreground
+
+    with foreground():                                 # compiled here, not by a background compiler
+        return _warm_task(task)
+
+
+def _warm_task(task):
     t0 = time.perf_counter()
     if task == "rollout":
         _rollout()

@@ -39,6 +39,7 @@ import warnings
 
 import numpy as np
 
+from motordyn.dynamics.ga.compiled.background import foreground
 from motordyn.sweep._config import (CONTROLLERS, FAIL_ERROR, GAINS, MAX_JOINTS, METRICS, NOISE_STD, QUICK_SEEDS, QUICK_T_FINAL,
                       REJECT_FRACTION, ROBOTS, SAT_FACTOR, SAT_FLOOR, SCENARIOS)
 from motordyn.sweep._report import (RULES, format_diverged, format_table, format_verdict, plot, read_csv, timing_note, verdict,
@@ -206,6 +207,7 @@ def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0
     return row
 
 
+@foreground()                     # timings and long runs wait for the compiled kernels
 def run(robots=None, controllers=None, scenarios=None, *, seeds=50, t_final=None, dt=1e-3,
         seed=0, quick=False, executor=None, progress=None, out=None, compiled=None):
     """Run a sweep, one task per cell, rows streamed back as the cells finish.

@@ -19,7 +19,7 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.dynamics.ga.compiled import kernels as K
 from motordyn.dynamics.ga.compiled import kernels_aba as KA
-from motordyn.dynamics.ga.compiled import driver_one
+from motordyn.dynamics.ga.compiled import background, driver_one
 from motordyn.dynamics.ga.compiled.driver_one import KernelFallbackWarning
 from motordyn.dynamics.ga.compiled import kernels_derivatives as KD
 from motordyn.dynamics.ga.compiled import kernels_simd as KS
@@ -124,6 +124,22 @@ def _robot(model, col, Gc, Gr):
     return rb, numpy_motors
 
 
+class _LeanHook:
+    """The lean one-state call ``hook`` of :mod:`~motordyn.dynamics.ga.compiled.driver_one`, kept in the
+    instance's ``__dict__`` once its driver is ready (a non-data descriptor: the kept value wins)."""
+
+    def __init__(self, hook):
+        self.hook = hook
+
+    def __get__(self, dyn, cls=None):
+        if dyn is None:
+            return self
+        call = driver_one.lean_call(dyn, self.hook)
+        if call is not driver_one.PENDING:
+            dyn.__dict__[self.hook] = call
+        return call
+
+
 class FastGADynamics(GADynamics):
     """:class:`GADynamics` with its recursions compiled by numba (``pip install motordyn[fast]``).
 
@@ -145,24 +161,18 @@ class FastGADynamics(GADynamics):
 
     # ------------------------------------------------------------ the lean one-state calls (driver_one.py)
     # Each hook of PublicInterface is computed at its first use and kept in the instance's __dict__
-    # (a cached_property): later calls find it there, as fast as an attribute.  Nothing of it is
-    # pickled: an unpickled or copied FastGADynamics is rebuilt from its model (Dynamics.__reduce__).
+    # (as a cached_property keeps it): later calls find it there, as fast as an attribute.  While
+    # its driver compiles in the background the hook is made anew at each use, and not kept.
+    # Nothing of it is pickled: an unpickled or copied FastGADynamics is rebuilt from its model
+    # (Dynamics.__reduce__).
     @cached_property
     def _pk_one(self):
         """The packed robot of the one-state drivers (:mod:`~motordyn.dynamics.ga.compiled.kernels_one`)."""
         return driver_one.packed_one(self)
 
-    @cached_property
-    def _one_rnea(self):
-        return driver_one.lean_call(self, "_one_rnea")
-
-    @cached_property
-    def _one_mass(self):
-        return driver_one.lean_call(self, "_one_mass")
-
-    @cached_property
-    def _one_forward(self):
-        return driver_one.lean_call(self, "_one_forward")
+    _one_rnea = _LeanHook("_one_rnea")
+    _one_mass = _LeanHook("_one_mass")
+    _one_forward = _LeanHook("_one_forward")
 
     # ------------------------------------------------------------ calling the kernels
     def _motors(self, q):
@@ -192,6 +202,8 @@ class FastGADynamics(GADynamics):
         if entry is not None:
             entry(*args)
             return True
+        if background.pending(kernel, args, (__name__, "_DRIVERS", name, _DRIVERS[name].index(kernel)), name):
+            return False                              # compiling in the background: the reference
         try:
             first_call(kernel, args, name)            # compiles, or loads (or repairs) the cache
         except Exception as e:                        # noqa: BLE001 - any compile failure falls back
@@ -201,6 +213,7 @@ class FastGADynamics(GADynamics):
                           KernelFallbackWarning, stacklevel=4)
             return False
         _READY[kernel] = _entry_point(kernel, args)
+        background.mark(kernel, args)
         return True
 
     def _reference(self, term, *xs):

@@ -29,7 +29,7 @@ import numpy as np
 
 from motordyn.dynamics.contract import inputs, solve
 
-__all__ = ["lean_call", "KernelFallbackWarning", "HOOKS"]
+__all__ = ["lean_call", "KernelFallbackWarning", "HOOKS", "PENDING"]
 
 
 class KernelFallbackWarning(RuntimeWarning):
@@ -41,6 +41,13 @@ class KernelFallbackWarning(RuntimeWarning):
 
 #: hook attribute of :class:`motordyn.dynamics.contract._interface.PublicInterface` → the term of its lean call
 HOOKS = {"_one_rnea": "rnea", "_one_mass": "mass", "_one_forward": "forward"}
+
+def PENDING(*xs):
+    """What :func:`_prime` and :func:`lean_call` return while the driver compiles in the background
+    (:mod:`~motordyn.dynamics.ga.compiled.background`): a lean call that always answers ``None``
+    (the general path serves), which the caller must not keep."""
+    return None
+
 
 #: driver name → its compiled entry point for the canonical types, or ``None`` where it failed
 #: to compile (the general path serves); set at the first call of a process
@@ -54,12 +61,15 @@ def _prime(name, args):
     where it does not compile."""
     with _LOCK:
         if name not in _ENTRY:
-            from motordyn.dynamics.ga.compiled import kernels_one
+            from motordyn.dynamics.ga.compiled import background, kernels_one
             from motordyn.dynamics.ga.compiled.kernel_cache import first_call
             kernel = kernels_one.SERIAL[name]
+            if background.pending(kernel, args, (kernels_one.__name__, "SERIAL", name), name):
+                return PENDING                        # compiling in the background
             try:
                 first_call(kernel, args, name)
                 _ENTRY[name] = kernel.overloads[tuple(kernel.typeof_pyval(a) for a in args)].entry_point
+                background.mark(kernel, args)
             except Exception as e:                    # noqa: BLE001 - any compile failure falls back
                 _ENTRY[name] = None
                 warnings.warn(f"motordyn's one-state kernel {name!r} failed to compile ({e!r}); one-state "
@@ -161,7 +171,7 @@ def lean_call(dyn, hook):
         "_one_forward": (lambda entry: state(entry, True), "forward_state_one",
                          (zq, zv, zv, pk, tol, solve.MAX_CONDITION, empty(sv)))}[hook]
     entry = _prime(name, args)
-    return _none if entry is None else make(entry)
+    return entry if entry is PENDING else _none if entry is None else make(entry)
 
 
 def _none(*xs):
