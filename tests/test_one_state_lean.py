@@ -48,8 +48,9 @@ def _general(dyn, method, args):
 
 
 def _lean_is_installed(dyn, method):
-    hook = getattr(dyn, TERMS[method][0])
-    return hook.__qualname__.startswith("lean_call.") and hook.__name__ in ("call", "mass")
+    """Whether the lean call of ``method`` is kept on ``dyn`` (made by its first one-state call)."""
+    hook = dyn.__dict__.get(TERMS[method][0])
+    return hook is not None and hook.__qualname__.startswith("lean_call.") and hook.__name__ in ("call", "mass")
 
 
 @pytest.mark.parametrize("method", list(TERMS))
@@ -204,9 +205,22 @@ def test_lean_forward_dynamics_is_not_installed_where_the_aba_serves(tmp_path):
     dyn = motordyn.load(path)
     q = dyn.random_configuration(np.random.default_rng(0))
     v = np.ones(dyn.nv)
-    assert dyn._one_forward is driver_one._none and _lean_is_installed(dyn, "inverse_dynamics")
+    dyn.inverse_dynamics(q, v, v)
     assert dyn._one_forward(q, v, v) is None                           # always the general path
+    assert dyn.__dict__["_one_forward"] is driver_one._none and _lean_is_installed(dyn, "inverse_dynamics")
     np.testing.assert_array_equal(dyn.forward_dynamics(q, v, v), _general(dyn, "forward_dynamics", (q, v, v)))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_batch_call_does_not_make_the_lean_call(robot):
+    """A batch never compiles (or loads) the one-state driver: the hook is made by a one-state call."""
+    fresh = motordyn.load(robot)
+    x = _state(fresh, 0)
+    fresh.inverse_dynamics(np.stack([x["q"]] * 3), np.stack([x["v"]] * 3), np.stack([x["a"]] * 3))
+    fresh.mass_matrix(np.stack([x["q"]] * 3))
+    assert "_one_rnea" not in fresh.__dict__ and "_one_mass" not in fresh.__dict__
+    fresh.mass_matrix(x["q"])
+    assert _lean_is_installed(fresh, "mass_matrix") and "_one_rnea" not in fresh.__dict__
 
 
 def test_lean_calls_from_several_threads(monkeypatch):

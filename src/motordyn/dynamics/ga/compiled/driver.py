@@ -10,6 +10,7 @@ numpy reference computes the term instead (one warning, :class:`KernelFallbackWa
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from functools import cached_property
@@ -125,19 +126,24 @@ def _robot(model, col, Gc, Gr):
 
 
 class _LeanHook:
-    """The lean one-state call ``hook`` of :mod:`~motordyn.dynamics.ga.compiled.driver_one`, kept in the
-    instance's ``__dict__`` once its driver is ready (a non-data descriptor: the kept value wins)."""
+    """The lean one-state call ``hook`` of :mod:`~motordyn.dynamics.ga.compiled.driver_one`, made at the
+    first call on one state (or a batch of one) and then kept in the instance's ``__dict__`` (a
+    non-data descriptor: the kept value wins).  A batch call never makes it, so a batch does not
+    compile the one-state driver; while that driver compiles in the background the hook is not kept."""
 
     def __init__(self, hook):
         self.hook = hook
 
     def __get__(self, dyn, cls=None):
-        if dyn is None:
-            return self
+        return self if dyn is None else functools.partial(self._first, dyn)
+
+    def _first(self, dyn, q, *xs):
+        if np.ndim(q) != 1 and np.shape(q)[:1] != (1,):
+            return None                               # a batch: the general path
         call = driver_one.lean_call(dyn, self.hook)
         if call is not driver_one.PENDING:
             dyn.__dict__[self.hook] = call
-        return call
+        return call(q, *xs)
 
 
 class FastGADynamics(GADynamics):
