@@ -14,12 +14,13 @@ import importlib
 
 from motordyn import algebra
 from motordyn.dynamics.contract.base import Dynamics, SingularMassMatrixError
+from motordyn.dynamics.contract.contacts import Contact, RedundantContactsError
 from motordyn.dynamics.contract.loading import load
 from motordyn.model.robots import BUNDLED, resolve, robots
 from motordyn.model.urdf import RobotModel, URDFError, read_urdf
 
-__all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "BUNDLED", "load", "resolve",
-           "robots", "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
+__all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "Contact", "RedundantContactsError",
+           "BUNDLED", "load", "resolve", "robots", "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
 __version__ = "0.1.0"
 #: the title of the article motordyn implements, by which the documentation cites it
 ARTICLE = "Newton–Euler modeling and Hamiltonians for robot control in the geometric algebra"

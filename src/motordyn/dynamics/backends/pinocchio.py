@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from motordyn.dynamics.contract.base import Dynamics
+from motordyn.dynamics.backends.pinocchio_contacts import PinocchioContacts
 from motordyn.dynamics.backends.pinocchio_frames import PinocchioCentroidal, PinocchioFrames, body_frames
 from motordyn.dynamics.contract.solve import refuse, singular_states
 from motordyn.model.joints import Continuous, Floating, Planar, Prismatic, Revolute, Spherical
@@ -63,7 +64,7 @@ def joint_of(jm, lower=None, upper=None):
     return kinds[name]()
 
 
-class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, Dynamics):
+class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts, Dynamics):
     """Dynamics computed by Pinocchio.
 
     Parameters
@@ -93,7 +94,7 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, Dynamics):
 
     backend = "pinocchio"
     capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
-                              "centroidal", "centroidal_rate"})
+                              "centroidal", "centroidal_rate", "contacts"})
 
     def __init__(self, model, joint_names=None, *, mimic=None, body_names=None, source="", frame_names=None):
         self.model = model

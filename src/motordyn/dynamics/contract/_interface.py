@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from motordyn.dynamics.contract._interface_centroidal import CentroidalInterface
+from motordyn.dynamics.contract._interface_contacts import ContactInterface
 from motordyn.dynamics.contract._interface_derivatives import DerivativeInterface
 from motordyn.dynamics.contract._interface_frames import FrameInterface
 
@@ -22,7 +23,7 @@ def _general(*xs):
     return None
 
 
-class PublicInterface(DerivativeInterface, FrameInterface, CentroidalInterface):
+class PublicInterface(DerivativeInterface, FrameInterface, CentroidalInterface, ContactInterface):
     """The methods every :class:`~motordyn.Dynamics` offers, whatever its backend."""
 
     #: lean one-state calls of ``τ``, ``M`` and ``q̈`` that a backend may set on an instance

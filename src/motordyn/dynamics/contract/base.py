@@ -25,10 +25,13 @@ method                    returns                                required?
 ``_frame_jacobian``, …    a frame's J, v, a, J̇ (linear first)    capability ``"frames"``
 ``_total_mass``, …        m, c, ċ, J_c, Ag, hg                   capability ``"centroidal"``
 ``_centroidal_map_rate``  Ȧg, (B, 6, nv)                         capability ``"centroidal_rate"``
+``_contact_dynamics``, …  (q̈, λ), (v⁺, Λ) with frames held       capability ``"contacts"``
 ========================  =====================================  ==========================
 
-(the frame and centroidal terms: :mod:`motordyn.dynamics._interface_frames`,
-:mod:`motordyn.dynamics._interface_centroidal`)
+(the frame, centroidal and contact terms: :mod:`motordyn.dynamics._interface_frames`,
+:mod:`motordyn.dynamics._interface_centroidal`, :mod:`motordyn.dynamics._interface_contacts`;
+the contact terms have a default built from ``_mass``, ``_rnea`` and the frame terms, so a
+backend with ``"frames"`` declares ``"contacts"`` and gets them)
 
 and declares its optional capabilities in ``capabilities``.  The base derives the rest
 once: the bias ``τ(q, v, 0)``, forward dynamics and ``M⁻¹ p`` by a Cholesky solve that
@@ -58,7 +61,7 @@ __all__ = ["Dynamics", "SingularMassMatrixError", "NotProvidedError", "all_finit
 
 #: the optional capabilities a backend may declare
 CAPABILITIES = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
-                          "centroidal", "centroidal_rate"})
+                          "centroidal", "centroidal_rate", "contacts"})
 
 
 class NotProvidedError(NotImplementedError):
@@ -382,14 +385,15 @@ class Dynamics(PublicInterface, abc.ABC):
         per_state = 8 * STATE_ARRAYS * (36 * (self.n_bodies + 1) + (self.nv + 1) ** 2) * max(1, weight)
         return max(1, int(CHUNK_BYTES // per_state))
 
-    def _call(self, impl, weight=1, out=None, shape=None, **arrays):
+    def _call(self, impl, weight=1, out=None, shape=None, sizes=None, **arrays):
         """Validate, batch, and run ``impl`` chunk by chunk (peak memory independent of B).
 
         ``out``, if given, receives the result (a float64, C-contiguous, writable array of
         the result's shape, checked against the per-state ``shape``); an ``impl`` marked
         :func:`writes_into` writes each chunk there itself, any other is copied in.
+        ``sizes`` gives the per-state length of arrays that are neither (…, nq) nor (…, nv).
         """
-        xs, lead = self._inputs(**arrays)
+        xs, lead = self._inputs(sizes, **arrays)
         B = len(xs[0])
         given = out
         if out is not None:

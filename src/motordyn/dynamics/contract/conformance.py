@@ -70,7 +70,8 @@ def check_backend(dyn, states=4, seed=0, tol=1e-9):
     probes = {"coriolis": lambda: dyn.coriolis_matrix(q, v), "body_terms": lambda: dyn.body_twists(q, v),
               "placements": lambda: dyn.body_placements(q), "energies": lambda: dyn.kinetic_energy(q, v),
               "frames": lambda: dyn.frame_placements(q), "centroidal": lambda: dyn.total_mass,
-              "centroidal_rate": lambda: dyn.centroidal_map_time_derivative(q, v)}
+              "centroidal_rate": lambda: dyn.centroidal_map_time_derivative(q, v),
+              "contacts": lambda: dyn.contact_dynamics(q, v, a, [])}
     for cap, call in probes.items():
         if not dyn.provides(cap):
             try:

@@ -95,20 +95,22 @@ class Validator:
         self.nq, self.nv = nq, nv
         self.quat = np.array([i + k for i in quaternions for k in range(4)], dtype=int).reshape(-1, 4)
 
-    def __call__(self, **arrays):
-        """Validate arguments; ``q``-named ones are (…, nq), the others (…, nv).
+    def __call__(self, sizes=None, **arrays):
+        """Validate arguments; ``q``-named ones are (…, nq), those named in ``sizes`` (…, sizes[name]),
+        the others (…, nv).
 
         Returns
         -------
         list of ndarray, shape (B, k), C-contiguous, and the batch size (``None`` when every
         argument was a single state).
         """
-        one = self._one_state(arrays)
+        sizes = sizes or {}
+        one = self._one_state(arrays, sizes)
         if one is not None:
             return one
         out, lead, small = [], None, True
         for name, x in arrays.items():
-            k = self.nq if name[0] == "q" else self.nv
+            k = sizes.get(name, self.nq if name[0] == "q" else self.nv)
             if type(x) is np.ndarray and x.dtype.char == "d" and x.ndim in (1, 2) and x.shape[-1] == k:
                 a = x                                 # the common case: no conversion
             else:
@@ -133,18 +135,18 @@ class Validator:
             out = [self._unit(nm, x) if nm[0] == "q" else x for nm, x in zip(arrays, out)]
         return out, lead
 
-    def _one_state(self, arrays):
+    def _one_state(self, arrays, sizes=None):
         """The fast path of one state: every argument a finite float64 ndarray of shape (k,) or (1, k).
 
         Returns the (1, k) arrays and the batch size (``None`` where every argument was (k,),
         else 1), or ``None`` where any argument is something else (then the general path
         converts it, or names what is wrong).
         """
-        total, lead, out = 0.0, None, []
+        total, lead, out, sizes = 0.0, None, [], sizes or {}
         for name, x in arrays.items():
             if type(x) is not np.ndarray or x.dtype.char != "d":
                 return None
-            k = self.nq if name[0] == "q" else self.nv
+            k = sizes.get(name, self.nq if name[0] == "q" else self.nv)
             if x.shape == (k,):
                 out.append(x[None])
                 row = x

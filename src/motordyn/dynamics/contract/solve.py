@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MAX_CONDITION", "SingularMassMatrixError", "cholesky_solve", "singular_states", "refuse",
-           "diagonal_rule", "refused_any"]
+__all__ = ["MAX_CONDITION", "SingularMassMatrixError", "cholesky_solve", "cholesky_factor", "singular_states",
+           "refuse", "diagonal_rule", "refused_any"]
 
 #: forward_dynamics / velocities refuse a mass matrix whose estimated condition number is larger
 MAX_CONDITION = 1e12
@@ -59,6 +59,27 @@ def _factor(M):
         d = np.diagonal(L, axis1=-2, axis2=-1)
         bad = failed | ~finite | diagonal_rule(d.min(-1), d.max(-1))
     return L, bad
+
+
+def cholesky_factor(M):
+    """Leaves-first Cholesky factors ``M = U Uᵀ`` of a batch of symmetric matrices, and the rule's verdict.
+
+    The factorization and the rule of this module (``U`` upper triangular; a state is refused
+    where ``U`` fails, is not finite, or its diagonal spans more than ``√MAX_CONDITION``), for
+    any symmetric positive matrix: the mass matrix, or the contact problem's ``J M⁻¹ Jᵀ``
+    (:mod:`motordyn.dynamics.contract.contacts`).  A refused state's ``U`` is a placeholder.
+
+    Parameters
+    ----------
+    M : ndarray, shape (B, n, n)
+
+    Returns
+    -------
+    U : ndarray, shape (B, n, n)
+    bad : ndarray of bool, shape (B,)
+        Which states the rule refuses.
+    """
+    return _factor(M)
 
 
 def diagonal_rule(lo, hi):

@@ -79,7 +79,7 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
 
     backend = "ga"
     capabilities = frozenset({"coriolis", "body_terms", "placements", "energies", "derivatives", "frames",
-                              "centroidal", "centroidal_rate"})
+                              "centroidal", "centroidal_rate", "contacts"})
 
     def __init__(self, model):
         super().__init__(model.joint_names, model.source, model.configuration_space(),
