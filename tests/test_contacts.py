@@ -69,8 +69,17 @@ def test_contact_solution_satisfies_both_equations(name, backend):
     lhs = np.einsum("bij,bj->bi", M, a) + h
     rhs = tau + np.einsum("bmi,bm->bi", J, lam)
     assert _rel(lhs, rhs, np.abs(lhs).max() + np.abs(h).max()) <= RTOL, "M q̈ + h = τ + Jᵀλ"
-    drift = _accelerations(dyn, q, v, np.zeros_like(v), contacts)           # J̇ v
-    assert _rel(_accelerations(dyn, q, v, a, contacts), 0 * drift, np.abs(drift).max()) <= RTOL, "J q̈ + J̇ v = 0"
+    drift = _accelerations(dyn, q, v, np.zeros_like(v), contacts)           # γ
+    assert _rel(_accelerations(dyn, q, v, a, contacts), 0 * drift, np.abs(drift).max()) <= RTOL, "J q̈ + γ = 0"
+    # with the local-world-aligned rate J̇ (classical): J q̈ + J̇ v = 0 on a 3d contact's rows,
+    # [ω × ṗ; 0] on a 6d contact's (its constraint is on the spatial acceleration)
+    Jd = _stack(dyn, q, contacts, dyn.frame_jacobian_time_derivative, v)
+    vel = [dyn.frame_velocity(q, v, c.frame) for c in contacts]
+    want = np.concatenate([np.zeros((STATES, 3)) if c.kind == "3d" else
+                           np.concatenate([np.cross(w[:, 3:], w[:, :3]), 0 * w[:, 3:]], 1)
+                           for c, w in zip(contacts, vel)], axis=1)
+    got = np.einsum("bmi,bi->bm", J, a) + np.einsum("bmi,bi->bm", Jd, v)
+    assert _rel(got, want, np.abs(drift).max()) <= RTOL, "J q̈ + J̇ v = 0 (3d), [ω × ṗ; 0] (6d)"
     assert np.abs(lam).max() > 1e-3                                          # a real force, not zero
 
 

@@ -40,23 +40,28 @@ class ContactInterface:
         return np.concatenate([self._frame_acceleration(q, v, z, k, "local_world_aligned", c.kind == "3d")[:, :c.size]
                                for c, k in zip(contacts, ks)], axis=1)
 
+    def _contact_terms(self, q, v, contacts, ks):
+        """``(M, h, J, γ)`` at one kinematics pass where the backend shares one (``v = None``: ``M`` and ``J``)."""
+        if v is None:
+            return self._mass(q), None, self._contact_jacobian(q, contacts, ks), None
+        return (self._mass(q), self._rnea(q, v, np.zeros_like(v)), self._contact_jacobian(q, contacts, ks),
+                self._contact_drift(q, v, contacts, ks))
+
     def _contact_dynamics(self, q, v, tau, contacts, ks, b):
         """``(q̈, λ)``, (B, nv) and (B, m), with ``J q̈ + γ = b`` (``b = None``: zero)."""
         B = len(q)
         if not contacts:
             return self._forward(q, v, tau), np.zeros((B, 0))
-        M, h = self._mass(q), self._rnea(q, v, np.zeros_like(v))
-        J, gamma = self._contact_jacobian(q, contacts, ks), self._contact_drift(q, v, contacts, ks)
+        M, h, J, gamma = self._contact_terms(q, v, contacts, ks)
         target = -gamma if b is None else b - gamma
         return kkt_solve(M, tau - h, J, target, q, self.source, contacts)
 
     def _impulse_dynamics(self, q, v, contacts, ks, restitution):
         """``(v⁺, Λ)``, (B, nv) and (B, m), with ``M (v⁺ - v) = Jᵀ Λ`` and ``J v⁺ = -e J v``."""
-        M = self._mass(q)
         if not contacts:
-            self._solve(q, M, v)                             # the mass matrix's rule still holds
+            self._solve(q, self._mass(q), v)                 # the mass matrix's rule still holds
             return v.copy(), np.zeros((len(q), 0))
-        J = self._contact_jacobian(q, contacts, ks)
+        M, _, J, _ = self._contact_terms(q, None, contacts, ks)
         return kkt_solve(M, np.einsum("bij,bj->bi", M, v), J, -restitution * np.einsum("bmn,bn->bm", J, v),
                          q, self.source, contacts)
 

@@ -130,6 +130,14 @@ class GAFrames:
             acc = acc + np.concatenate([np.zeros_like(s[:, :3]), np.cross(vel[:, :3], vel[:, 3:])], -1)
         return _linear_first(acc)
 
+    def _contact_terms(self, q, v, contacts, ks):
+        """The contract's ``(M, h, J, γ)`` of the contacts, on one kinematics pass (the body motors and lines)."""
+        self._shared.kin = (q, self._kinematics(q))
+        try:
+            return super()._contact_terms(q, v, contacts, ks)
+        finally:
+            self._shared.kin = None
+
     def _frame_jacobian_dot(self, q, v, k, reference):
         X, _, s, s_all, _, Lb, _ = self._frame_twist(q, v, k)
         rel = s_all[:, self.col] - self._sigma(X, s, reference)[:, None]         # s_body(c) - σ
