@@ -4,8 +4,10 @@
 shapes of one state and of a batch, a batch equal to a loop of single states, the
 identities ``C v = τ(q, v, 0) - g``, ``Ṁ = C + Cᵀ`` (central differences along
 ``integrate``), ``forward ∘ inverse = id``, ``M`` symmetric positive definite, a frame's
-``J v`` and ``J a + J̇ v`` against its velocity and acceleration, ``hg = Ag v``, and
-``NotProvidedError`` for every undeclared capability.  A third-party backend passes it
+``J v`` and ``J a + J̇ v`` against its velocity and acceleration, ``hg = Ag v``, a 3d
+contact's ``M q̈ + h = τ + Jᵀ λ`` with the held point's classical acceleration zero (and
+``J v⁺ = 0`` after a plastic impulse), and ``NotProvidedError`` for every undeclared
+capability.  A third-party backend passes it
 before it registers (``docs/backends.md``).
 """
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from motordyn.dynamics.contract.base import NotProvidedError
+from motordyn.dynamics.contract.contacts import Contact, RedundantContactsError
 
 __all__ = ["check_backend"]
 
@@ -81,6 +84,8 @@ def check_backend(dyn, states=4, seed=0, tol=1e-9):
                 pass
     if dyn.provides("frames"):
         bad += _frame_checks(dyn, q, v, a, tol)
+    if dyn.provides("contacts"):
+        bad += _contact_checks(dyn, q, v, a, tol)
     if dyn.provides("centroidal") and dyn.total_mass > 0:
         Ag = dyn.centroidal_momentum_matrix(q)
         check("hg = Ag v", _rel(dyn.centroidal_momentum(q, v), np.einsum("bij,bj->bi", Ag, v)) <= tol)
@@ -110,4 +115,29 @@ def _frame_checks(dyn, q, v, a, tol):
         got = dyn.frame_acceleration(q, v, a, k, ref, classical=ref == "local_world_aligned")
         if _rel(got, acc) > tol:
             bad.append(f"J a + J̇ v = frame acceleration ({ref})")
+    return bad
+
+
+def _contact_checks(dyn, q, v, tau, tol, tries=8):
+    """The last frame whose 3d contact has independent rows (not a frame fixed to the world, nor a
+    point of a planar robot), held: both equations of the contact solution, and an impulse."""
+    for k in range(len(dyn.frame_names) - 1, max(-1, len(dyn.frame_names) - 1 - tries), -1):
+        contact = [Contact(k, "3d")]
+        try:
+            a, lam = dyn.contact_dynamics(q, v, tau, contact)
+            break
+        except RedundantContactsError:
+            continue
+    else:
+        return []
+    bad = []
+    J = dyn.frame_jacobian(q, k)[:, :3]
+    lhs = np.einsum("bij,bj->bi", dyn.mass_matrix(q), a) + dyn.bias(q, v)
+    if _rel(lhs, tau + np.einsum("bmi,bm->bi", J, lam)) > tol:
+        bad.append("contact: M q̈ + h = τ + Jᵀλ")
+    if _rel(dyn.frame_acceleration(q, v, a, k, classical=True)[:, :3], np.zeros((len(q), 3))) > tol:
+        bad.append("contact: the held point does not accelerate")
+    vp, _ = dyn.impulse_dynamics(q, v, contact)
+    if _rel(dyn.frame_velocity(q, vp, k)[:, :3], np.zeros((len(q), 3))) > tol:
+        bad.append("impulse: the held point stops")
     return bad
