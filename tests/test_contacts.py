@@ -124,6 +124,8 @@ def test_batch_equals_loop_and_one_state_gives_one_state(backend):
         assert _rel(ak, a[k]) <= RTOL and _rel(lk, lam[k]) <= RTOL
     ab, lb = dyn.contact_dynamics(q[0], v, tau, contacts)                  # one q against a batch
     assert ab.shape == (4, dyn.nv) and _rel(ab[0], a[0]) <= RTOL
+    az, lz = dyn.contact_dynamics(q, v, tau, contacts, constraint_acceleration=np.zeros(12))   # one b, broadcast
+    assert _rel(az, a) <= RTOL and _rel(lz, lam) <= RTOL
     vp, imp = dyn.impulse_dynamics(q, v, contacts)
     one = dyn.impulse_dynamics(q[2], v[2], contacts)
     assert _rel(one[0], vp[2]) <= RTOL and _rel(one[1], imp[2]) <= RTOL
