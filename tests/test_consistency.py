@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, compare
+from motordyn.analysis.whole_body import CONTACT_TERMS
 from motordyn.model.random_urdf import ALL_TYPES, write_random_urdf
 
 from example_robot_data.robots_loader import ROBOTS
@@ -17,7 +18,7 @@ TERMS = {"body placements", "world twists s_j", "tau", "M", "C", "C v", "g", "fo
          # the whole-body rows (motordyn.analysis.whole_body)
          "frame placements", "frame J (3 references)", "frame velocity", "frame acceleration",
          "frame acceleration (classical)", "frame J dot", "total mass", "CoM", "CoM velocity", "CoM Jacobian",
-         "Ag", "hg", "Ag dot"}
+         "Ag", "hg", "Ag dot", *CONTACT_TERMS}
 
 
 def assert_passes(report):
@@ -132,6 +133,25 @@ def test_suite_catches_a_wrong_frame(monkeypatch):
     monkeypatch.setattr(GADynamics, "frame_jacobian", off)
     report = compare("ur5", states=3, seed=0)
     assert {r.term for r in report.rows if not r.passed} == {"frame J (3 references)"}
+
+
+def test_suite_catches_wrong_contact_forces(monkeypatch):
+    """GA contact forces of the wrong sign (q̈ left right) fail the forces row alone."""
+    from motordyn.dynamics.ga.reference import GADynamics
+
+    real = GADynamics.contact_dynamics
+
+    def flipped(self, *args, **kw):
+        qdd, lam = real(self, *args, **kw)
+        return qdd, -lam
+    monkeypatch.setattr(GADynamics, "contact_dynamics", flipped)
+    report = compare("ur5", states=3, seed=0)
+    assert {r.term for r in report.rows if not r.passed} == {"contact forces λ (3d)"}
+
+
+def test_contact_rows_are_skipped_where_the_contact_rows_are_dependent():
+    report = compare("planar_2dof", states=3, seed=0)                 # 2 dofs: a 3d contact is redundant
+    assert {r.term: r.status for r in report.rows if r.term in CONTACT_TERMS} == dict.fromkeys(CONTACT_TERMS, "skipped")
 
 
 def test_report_json_roundtrip():

@@ -100,3 +100,18 @@ if __name__ == "__main__":
         for backend in ("ga", "pinocchio"):
             err = errors(case, backend)
             print(f"{case:12s} {backend:10s} " + "  ".join(f"{k} {e:.2e}" for k, e in err.items()))
+
+
+@pytest.mark.parametrize("backend", ["ga", "pinocchio"])
+def test_a_3d_contact_on_one_degree_of_freedom_is_refused_as_redundant(tmp_path, backend):
+    """One joint cannot hold a point in 3 directions: both backends refuse it by the redundancy rule
+    (Pinocchio hands back a single-column Jacobian as a 1-d array, which must not break the solve)."""
+    from motordyn.dynamics.contract.contacts import RedundantContactsError
+    from motordyn.model.random_urdf import write_random_urdf
+
+    path = write_random_urdf(tmp_path / "r.urdf", np.random.default_rng(4001), 1, tree=False, n_fixed=3, n_mimic=1)
+    dyn = motordyn.load(path, backend)
+    q = dyn.random_configuration(seed=0, size=2)
+    v = np.ones((2, dyn.nv))
+    with pytest.raises(RedundantContactsError, match="link_2"):
+        dyn.contact_dynamics(q, v, v, [motordyn.Contact("link_2", "3d")])

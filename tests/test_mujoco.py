@@ -10,6 +10,7 @@ mujoco = pytest.importorskip("mujoco")
 
 import motordyn  # noqa: E402
 from motordyn.analysis.crosscheck import compare_backends  # noqa: E402
+from motordyn.analysis.whole_body import CONTACT_TERMS  # noqa: E402
 from motordyn.cli import main  # noqa: E402
 from motordyn.dynamics.backends import mujoco as mujoco_backend  # noqa: E402
 from motordyn.dynamics.contract.conformance import check_backend  # noqa: E402
@@ -20,8 +21,8 @@ HERE = Path(__file__).parent / "urdf_mujoco"
 THREE = ("ga", "pinocchio", "mujoco")
 #: what MuJoCo does not provide on a floating base (C is not a Christoffel form in quasi-velocities)
 FLOATING_LACKS = {"C", "C v", "dH/dp", "dH/dq", "p dot"}
-#: what MuJoCo does not provide on any robot (capability centroidal_rate)
-LACKS = {"Ag dot"}
+#: what MuJoCo does not provide on any robot (capabilities centroidal_rate and contacts)
+LACKS = {"Ag dot", *CONTACT_TERMS}
 FLOOR = "1e-15"
 
 

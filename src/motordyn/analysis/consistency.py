@@ -26,13 +26,14 @@ import numpy as np
 
 from motordyn.dynamics.contract.loading import load
 from motordyn.dynamics.contract.solve import singular_states
-from motordyn.analysis.whole_body import common_frames, frame_terms
+from motordyn.analysis.whole_body import CONTACT_TERMS, Skip, common_frames, contact_terms, frame_terms
 
 __all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "conditioning", "table"]
 
 TOLERANCE = 1e-9
 #: terms that solve with M: their tolerance is scaled by cond(M)
-SOLVES = ("forward dynamics", "H", "ΣH_j - H", "dH/dp", "dH/dq", "p dot", "dq̈/dq", "dq̈/dv", "d²H/d(q, p)²")
+SOLVES = ("forward dynamics", "H", "ΣH_j - H", "dH/dp", "dH/dq", "p dot", "dq̈/dq", "dq̈/dv", "d²H/d(q, p)²",
+          *CONTACT_TERMS)
 
 
 @dataclass(frozen=True)
@@ -317,7 +318,8 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=N
     bad, meta["cond"], meta["note"] = conditioning(ga, pin.mass_matrix(q))
     rows = []
     whole_body = [(term, ref, cap, solve, _bind(fn, ga, q, v, a, tau), _bind(fn, pin, q, v, a, tau))
-                  for term, ref, cap, solve, fn in frame_terms(common_frames((ga, pin)))]
+                  for term, ref, cap, solve, fn in frame_terms(common_frames((ga, pin)))
+                  + contact_terms(common_frames((ga, pin)))]
     for term, ref, cap, solve, f_ga, f_ref in _terms(ga, pin, q, v, a, tau) + whole_body:
         if cap is not None and not (ga.provides(cap) and pin.provides(cap)):
             rows.append(Row(term, ref, float("nan"), float("nan"), tol, "not provided"))
@@ -325,7 +327,10 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=N
             rows.append(Row(term, ref, float("nan"), float("nan"), tol, "skipped", True))
         else:
             t = tol * meta["cond"][1] if solve else tol
-            rows.append(_row(term, ref, f_ga(), f_ref(), t, solve))
+            try:
+                rows.append(_row(term, ref, f_ga(), f_ref(), t, solve))
+            except Skip:                          # (the contact's rows are dependent)
+                rows.append(Row(term, ref, float("nan"), float("nan"), t, "skipped", solve))
     if ga.mimic:
         rows, native = _native_mimic(source, pin, rows, q, v, a)
         meta["note"] = "; ".join(x for x in (meta.get("note", ""), native) if x)

@@ -19,7 +19,7 @@ from itertools import combinations
 import numpy as np
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, conditioning, random_states, table
-from motordyn.analysis.whole_body import common_frames, frame_terms
+from motordyn.analysis.whole_body import Skip, common_frames, contact_terms, frame_terms
 from motordyn.dynamics.contract.base import NotProvidedError
 from motordyn.dynamics.contract.loading import load
 
@@ -167,13 +167,15 @@ class MultiReport:
 
 
 def _evaluate(dyn, cap, fn, args):
-    """A term on one backend, or ``None`` if it does not provide it."""
+    """A term on one backend, ``None`` if it does not provide it, :class:`Skip` if it cannot at these states."""
     if cap is not None and not dyn.provides(cap):
         return None
     try:
         return np.asarray(fn(dyn, *args))
     except NotProvidedError:
         return None
+    except Skip:
+        return Skip
 
 
 def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, tol=TOLERANCE, fast=None,
@@ -219,7 +221,8 @@ def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, to
     bad, cond, note = conditioning(ref, ref.mass_matrix(q))
     meta.update(cond=cond, note=note)
     rows = []
-    whole_body = tuple((term, cap, solve, fn) for term, _, cap, solve, fn in frame_terms(common_frames(dyns)))
+    frames = common_frames(dyns)
+    whole_body = tuple((term, cap, solve, fn) for term, _, cap, solve, fn in frame_terms(frames) + contact_terms(frames))
     for term, cap, solve, fn in TERMS + whole_body:
         t = tol * cond[1] if solve else tol
         if solve and bad.any():
@@ -232,6 +235,10 @@ def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, to
             if x is None or y is None:
                 errs.append(float("nan"))
                 status.append("not provided")
+                continue
+            if x is Skip or y is Skip:                   # (the contact's rows are dependent)
+                errs.append(float("nan"))
+                status.append("skipped")
                 continue
             scale = max([1.0] + [float(np.abs(z).max()) for z in (x, y) if z.size])
             e = float(np.abs(x - y).max()) / scale if x.size else 0.0

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from motordyn.dynamics.contract.contacts import Contact, RedundantContactsError
 from motordyn.dynamics.contract.frames import REFERENCES
 
-__all__ = ["frame_terms", "common_frames", "sampled", "SAMPLED"]
+__all__ = ["frame_terms", "contact_terms", "common_frames", "sampled", "SAMPLED", "CONTACT_TERMS", "Skip"]
 
 #: how many frames the Jacobian, velocity, acceleration and Jacobian-rate rows sample
 SAMPLED = 6
@@ -112,3 +113,49 @@ def frame_terms(frames):
          lambda d, q, v, a, t: d.centroidal_map_time_derivative(q, v)),
     ]
     return tuple(rows)
+
+
+class Skip(Exception):
+    """A row that cannot be evaluated at these states (reported ``skipped``, with this reason)."""
+
+
+#: the contact rows, all solves with ``M`` (their tolerance is scaled by ``cond(M)``)
+CONTACT_TERMS = ("contact q̈ (3d)", "contact forces λ (3d)", "impulse v⁺ (3d, e = 0.5)", "impulses Λ (3d, e = 0.5)")
+
+
+def contact_terms(frames):
+    """The contact rows: one 3d contact at the last of ``frames`` (the end of the frame list: a
+    tool or a foot), by ``contact_dynamics`` and ``impulse_dynamics`` (restitution 0.5).
+
+    Parameters
+    ----------
+    frames : sequence of str
+        Frame names every compared backend has (:func:`common_frames`); no rows if empty.
+
+    Returns
+    -------
+    tuple
+        Rows as :func:`frame_terms`'s.  Where the contact's rows are dependent at some state
+        (a frame fixed to the world, or a robot with fewer than 3 degrees of freedom), the
+        row's evaluation raises :class:`Skip`.
+    """
+    if not frames:
+        return ()
+    contact = [Contact(frames[-1], "3d")]
+
+    def guarded(f):
+        def run(d, q, v, a, t):
+            try:
+                return f(d, q, v, a, t)
+            except RedundantContactsError as e:
+                raise Skip(str(e)) from e
+        return run
+
+    at = f" at {frames[-1]!r}"
+    forward = guarded(lambda d, q, v, a, t: d.contact_dynamics(q, v, t, contact))
+    impulse = guarded(lambda d, q, v, a, t: d.impulse_dynamics(q, v, contact, 0.5))
+    return tuple(zip(CONTACT_TERMS, ("constraintDynamics" + at, "constraintDynamics: lambda_c" + at,
+                                     "impulseDynamics" + at, "impulseDynamics: impulse_c" + at),
+                     ("contacts",) * 4, (True,) * 4,
+                     (lambda *x: forward(*x)[0], lambda *x: forward(*x)[1],
+                      lambda *x: impulse(*x)[0], lambda *x: impulse(*x)[1])))

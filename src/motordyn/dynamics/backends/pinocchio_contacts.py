@@ -56,12 +56,13 @@ class PinocchioContacts:
         prox = pin.ProximalSettings(*_EXACT)
         for i, qp in enumerate(self._qs(q)):
             x[i], lam[i] = solve(d, qp, i, cms, cds, prox)
-            J = pin.getConstraintsJacobian(m, d, cms, cds)          # as the solve left it
-            Minv = pin.computeMinverse(m, d, qp)
+            # as the solve left it (reshaped: eigenpy returns a single column as a 1-d array)
+            J = np.reshape(pin.getConstraintsJacobian(m, d, cms, cds), (n, m.nv))
+            Minv = np.reshape(pin.computeMinverse(m, d, qp), (m.nv, m.nv))
             Minv = np.triu(Minv) + np.triu(Minv, 1).T
             S[i] = J @ Minv @ J.T
             if b is not None:
-                Kinv = pin.computeKKTContactDynamicMatrixInverse(m, d, qp, J)
+                Kinv = np.reshape(pin.computeKKTContactDynamicMatrixInverse(m, d, qp, J), (m.nv + n, m.nv + n))
                 x[i] += Kinv[:m.nv, m.nv:] @ b[i]
                 lam[i] -= Kinv[m.nv:, m.nv:] @ b[i]
         refuse_redundant(0.5 * (S + np.swapaxes(S, 1, 2)), q, self.source, contacts)
