@@ -6,6 +6,10 @@ process; with ``NUMBA_CACHE_DIR`` pointing at an empty folder this is the cold s
 call and its CPU seconds, wall seconds of the one-state call) and the total.
 
     NUMBA_CACHE_DIR=$(mktemp -d) python benchmarks/bench_cold_start.py [robot] [term,term,...]
+
+In the default ``MOTORDYN_COMPILE=background`` a kernel missing from the cache is asked of the
+background compiler and the numpy reference answers (the first result a user gets); with
+``MOTORDYN_COMPILE=foreground`` each first call compiles its kernels before it returns.
 """
 
 import os
@@ -19,7 +23,8 @@ import motordyn  # noqa: E402
 
 robot = sys.argv[1] if len(sys.argv) > 1 else "ur5"
 dyn = motordyn.load(robot)
-print(f"import+load {time.perf_counter() - t0:.1f} s; NUMBA_CACHE_DIR={os.environ.get('NUMBA_CACHE_DIR')}",
+print(f"import+load {time.perf_counter() - t0:.1f} s; NUMBA_CACHE_DIR={os.environ.get('NUMBA_CACHE_DIR')}; "
+      f"MOTORDYN_COMPILE={os.environ.get('MOTORDYN_COMPILE', 'background')}",
       flush=True)
 B = 100
 q = dyn.random_configuration(seed=0, size=B)
