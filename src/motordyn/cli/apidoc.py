@@ -25,10 +25,12 @@ MODULES = ("motordyn",
            "motordyn.dynamics.contract.conformance", "motordyn.dynamics.contract.loading",
            "motordyn.dynamics.contract.frames", "motordyn.dynamics.contract.contacts",
            "motordyn.dynamics.ga.reference", "motordyn.dynamics.ga.backend",
-           "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.backends.pinocchio",
+           "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.ga.compiled.background",
+           "motordyn.dynamics.backends.pinocchio",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
            "motordyn.control.simulate", "motordyn.control.rollout", "motordyn.control.experiments",
-           "motordyn.control.metrics", "motordyn.analysis.consistency", "motordyn.analysis.plotting",
+           "motordyn.control.metrics", "motordyn.analysis.consistency", "motordyn.analysis.whole_body",
+           "motordyn.analysis.plotting",
            "motordyn.sweep", "motordyn.bench", "motordyn.cli.reproduce", "motordyn.cli.apidoc")
 
 

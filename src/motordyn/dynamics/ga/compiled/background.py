@@ -1,8 +1,8 @@
 """Compiling the kernels in the background: a first result at once, the compiled speed minutes later.
 
 A numba kernel compiles at its first call in a process unless numba's on-disk cache holds it:
-for the GA backend that is about a minute a term on a 2-core machine, ten minutes for all of
-them.  So that no user waits for it, a kernel that is neither compiled in this process nor in
+for the GA backend 9 to 90 s a kernel on a 2-core machine, and 661-723 s for all of them
+(``motordyn warmup``).  So that no user waits for it, a kernel that is neither compiled in this process nor in
 the cache is not compiled in the caller's thread.  Instead:
 
 1. its first call is computed by the numpy reference recursion (the same results, to the
@@ -23,7 +23,9 @@ being compiled;
 ``motordyn-compile.lock`` is held by the running compiler, and ``motordyn-compile.log`` keeps
 its output.  The key is a digest of everything numba's cache keys an entry by (the kernel's
 name, which carries the digest of its sources, its bytecode, its source file's stamp, the
-argument types, the CPU and numba's and Python's versions), so a mark never outlives its entry.
+argument types, the CPU and numba's and Python's versions), so a mark does not outlive the code
+it was made for.  (Where a cache entry was deleted and its mark kept, the caller compiles the
+kernel itself, as in the foreground mode.)
 
 The environment variable ``MOTORDYN_COMPILE`` chooses:
 
