@@ -28,7 +28,8 @@ MODULES = ("motordyn",
            "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.backends.pinocchio",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
            "motordyn.control.simulate", "motordyn.control.rollout", "motordyn.control.experiments",
-           "motordyn.control.metrics", "motordyn.analysis.consistency", "motordyn.analysis.plotting",
+           "motordyn.control.metrics", "motordyn.control.observer",
+           "motordyn.analysis.consistency", "motordyn.analysis.plotting",
            "motordyn.sweep", "motordyn.bench", "motordyn.cli.reproduce", "motordyn.cli.apidoc")
 
 
