@@ -38,6 +38,8 @@ def test_reproduce_quick(tmp_path, capsys, cached_figures):
     for ext in ("md", "csv", "png"):
         assert (tmp_path / f"benchmark_controllers.{ext}").exists()
     assert "Verdict" in index and "wrote" in capsys.readouterr().out
+    assert f"({reproduce.OBSERVER}.png)" in index and "## Momentum observer" in index    # run for real, quick
+    assert (tmp_path / f"{reproduce.OBSERVER}.json").exists()
     fidelity = (tmp_path / "mujoco-fidelity.md").read_text()       # mujoco is in the [test] extra
     assert "(mujoco-fidelity.md)" in index and all(r in fidelity for r in reproduce.QUICK_FIDELITY)
 

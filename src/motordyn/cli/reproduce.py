@@ -1,7 +1,8 @@
 """``motordyn reproduce``: every comparison of ``comparisons/``, and an index page linking them.
 
-Runs the six figure scripts (the article's Figs. 3, 4, 5, 7, 8, 9, on both backends) and
-the controller benchmark (:mod:`motordyn.sweep`), then writes ``index.md`` embedding the
+Runs the six figure scripts (the article's Figs. 3, 4, 5, 7, 8, 9, on both backends), the
+momentum observer's collision experiment (:data:`OBSERVER`, also on both backends) and the
+controller benchmark (:mod:`motordyn.sweep`), then writes ``index.md`` embedding the
 figures, the benchmark table and its verdict.  ``quick=True`` shortens every run (about a
 minute in all; smoke-tested in CI).
 """
@@ -19,7 +20,7 @@ from pathlib import Path
 from motordyn.dynamics.ga.compiled.background import foreground
 from motordyn import ARTICLE
 
-__all__ = ["FIGURES", "COMPARISONS_DIR", "QUICK_FIDELITY", "run_figure", "run"]
+__all__ = ["FIGURES", "OBSERVER", "COMPARISONS_DIR", "QUICK_FIDELITY", "run_figure", "run_observer", "run"]
 
 #: the robots of the MuJoCo fidelity report in ``--quick`` mode (the full report covers every
 #: example-robot-data URDF robot)
@@ -36,6 +37,8 @@ FIGURES = (("fig3_bangbang_2dof", "bangbang_2dof", "Fig. 3"),
            ("fig7_bangbang_4dof", "bangbang_4dof", "Fig. 7"),
            ("fig8_ismc_4dof", "ismc_4dof", "Fig. 8"),
            ("fig9_ismc_tracking_4dof", "ismc_tracking_4dof", "Fig. 9"))
+#: the momentum observer's experiment (the article's future work): script stem = output name
+OBSERVER = "collision_observer"
 
 
 def run_figure(script, out, quick=False):
@@ -56,11 +59,31 @@ def run_figure(script, out, quick=False):
         ["--out", str(out)] + (["--quick"] if quick else []))
 
 
+def run_observer(out, quick=False):
+    """Run ``comparisons/collision_observer.py``: its ``.png`` and ``.json`` into ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output directory.
+    quick : bool
+        The script's ``--quick`` (1 s runs instead of 2 s).
+
+    Returns
+    -------
+    dict
+        The script's JSON.
+    """
+    return runpy.run_path(str(COMPARISONS_DIR / f"{OBSERVER}.py"))["main"](
+        ["--out", str(out)] + (["--quick"] if quick else []))
+
+
 def _steps(out, quick, executor, log):
     from motordyn import sweep
 
     for script, preset, fig in FIGURES:
         yield f"{fig} ({preset})", lambda s=script: run_figure(s, out, quick)
+    yield "momentum observer (collision)", lambda: run_observer(out, quick)
 
     def benchmark():
         t0 = time.perf_counter()
@@ -104,6 +127,7 @@ def _index(out, quick):
                     _num(m[k]) for k in ("final_error", "rms_error", "chattering", "max_abs_u")) + " |")
             lines += ["", f"Largest GA − Pinocchio difference of q over the run: "
                           f"{_num(data['max_abs_diff_q'])} rad, over t_final = {data['t_final']:g} s.", ""]
+    lines += _observer_section(out)
     if (out / "mujoco-fidelity.md").exists():
         lines += ["## MuJoCo's reading of the URDFs", "",
                   "Where MuJoCo's import of a URDF differs from the file, robot by robot: "
@@ -114,6 +138,28 @@ def _index(out, quick):
         lines += ["## Controller benchmark", "", "![benchmark](benchmark_controllers.png)", "",
                   body.replace("\n## ", "\n### ")]
     (out / "index.md").write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+
+
+def _observer_section(out):
+    meta = out / f"{OBSERVER}.json"
+    if not meta.exists():
+        return []
+    data = json.loads(meta.read_text())
+    lines = ["## Momentum observer: a collision on " + data["robot"], "",
+             f"![momentum observer]({OBSERVER}.png)", "",
+             f"A {1e3 * data['duration']:g} ms external torque pulse at t = {data['t_hit']:g} s, "
+             f"observer gain K = {data['gain']:g}/s, threshold {data['threshold']:g} N·m "
+             "(`comparisons/collision_observer.py`).", "",
+             "| backend | detection delay (ms) | residual floor, no collision (N·m) | max \\|r − lag\\| (N·m) "
+             "| \\|r − τ_ext\\| at the pulse's end (N·m) | false alarm |",
+             "|---|---|---|---|---|---|"]
+    for backend, m in data["backends"].items():
+        delay = "n/a" if m["delay"] is None else f"{1e3 * m['delay']:.3g}"
+        lines.append(f"| {backend} | {delay} | {_num(m['floor'])} | {_num(m['response_error'])} | "
+                     f"{_num(m['estimate_error_end'])} | {'yes' if m['false_alarm'] else 'no'} |")
+    lines += ["", f"Largest GA − Pinocchio difference of the residual over the run: "
+                  f"{_num(data['max_abs_diff_r'])} N·m, over t_final = {data['t_final']:g} s.", ""]
+    return lines
 
 
 @foreground()                     # timings and long runs wait for the compiled kernels
