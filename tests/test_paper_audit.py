@@ -253,3 +253,29 @@ def test_eq129_gains_are_critically_damped():
 
 
 # Eqs. 122-136 are checked along a simulated run of the plant: tests/test_audit_control.py.
+
+
+# ------------------------------------------------------------------ Section 8: the future work
+def test_sec8_future_work_momentum_observer(planar):
+    """§8's observers: the momentum observer on the article's PD run (Fig. 4, Eq. 90) rests on
+    ``ṗ = τ − ∂H/∂q = τ + Cᵀq̇ − g`` (Eqs. 63, 88): no external torque, no residual; a step
+    ``τ_ext`` from 1 s is recovered as the discrete lag ``(1 − (1 − K dt)^k) τ_ext``.  With Eq. 99's
+    ``C q̇`` in place of ``Cᵀ q̇`` (the Coriolis torque, not the momentum's rate) it fails."""
+    from motordyn.control import MomentumObserver, experiments, observer
+    from motordyn.control.disturbances import Step
+
+    exp = experiments.get("pd_2dof", backend="ga")
+    K, dt, t0, ext = 40.0, 1e-3, 1.0, np.array([0.4, -0.3])
+    tr = exp.run(t_final=1.5, disturbance=Step(ext, t0=t0), progress=False)
+    assert tr.t[1] - tr.t[0] == pytest.approx(dt)
+
+    def residual():
+        return MomentumObserver(planar, K, dt).run(tr.q[:, 0], tr.v[:, 0], tr.tau[:, 0])
+
+    k = np.round((tr.t - t0) / dt)
+    expect = np.where(k[:, None] > 0, 1 - (1 - K * dt) ** np.maximum(k, 0)[:, None], 0.0) * ext
+    scale = np.abs(tr.p).max() + np.abs(tr.tau).max()
+    assert np.abs(residual() - expect).max() <= 1e-9 * scale
+    with pytest.MonkeyPatch.context() as mp:                  # Eq. 99's C q̇ for Cᵀ q̇
+        mp.setattr(observer, "_drift", lambda C, v, g: np.einsum("bij,bj->bi", C, v) - g)
+        assert np.abs(residual() - expect).max() > 1e-3
