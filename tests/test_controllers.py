@@ -188,3 +188,19 @@ def test_pd_gravity_and_lqr_hold_the_target_at_rest(arm):
     for ctrl in (C.PDGravity(arm, R.Constant(QD), 50.0, 10.0), C.LQR(arm, R.Constant(QD))):
         np.testing.assert_allclose(ctrl(0.0, QD[None], np.zeros((1, 2)))[0], arm.gravity(QD),
                                    rtol=1e-12)
+
+
+def test_disturbances_have_the_shape_of_v_on_a_floating_base():
+    """On a floating base nq = nv + 1: a torque is an nv-vector, whatever q's width."""
+    from motordyn.control.disturbances import Sine, Step, matched
+
+    dyn = motordyn.load("solo12", fast=False)
+    q = dyn.random_configuration(seed=0, size=3)
+    v = np.zeros((3, dyn.nv))
+    amp = np.arange(1.0, dyn.nv + 1)
+    for d in (Step(amp, t0=0.5), Sine(amp, omega=2.0), matched(dyn.nv), Step(amp) + Sine(1.0, omega=1.0)):
+        tau = d(1.0, q, v)
+        assert tau.shape == (3, dyn.nv), d
+        np.testing.assert_array_equal(tau, np.broadcast_to(d.sampled([1.0], dyn.nv)[0], (3, dyn.nv)))
+    with pytest.raises(ValueError, match=f"amplitude has {dyn.nq} entries, the robot has n = {dyn.nv} velocity"):
+        Step(np.ones(dyn.nq))(0.0, q, v)

@@ -41,7 +41,7 @@ def _per_time(d, times, n):
 
 
 class Disturbance:
-    """Base class: a torque ``d(t, q, v)`` of the shape of ``q``; supports ``d1 + d2``."""
+    """Base class: a torque ``d(t, q, v)`` of the shape of ``v``; supports ``d1 + d2``."""
 
     def torque(self, t):
         """The torque at time ``t``.
@@ -59,19 +59,19 @@ class Disturbance:
         raise NotImplementedError
 
     def __call__(self, t, q, v):
-        """Disturbance torque at time ``t`` (s) for the state ``q, v`` of shape (B, n).
+        """Disturbance torque at time ``t`` (s) for the state ``q``, ``v`` (shapes (B, nq), (B, nv)).
 
         Returns
         -------
-        ndarray, shape of ``q``
+        ndarray, shape of ``v``
             Torque (N·m for revolute joints, N for prismatic ones).
         """
-        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)              # a torque lives where v does (nv: a floating base has nq > nv)
         d = np.asarray(self.torque(t), dtype=float)
-        if d.ndim == 1 and q.shape[-1] != d.shape[0]:
+        if d.ndim == 1 and v.shape[-1] != d.shape[0]:
             raise ValueError(f"disturbance: amplitude has {d.shape[0]} entries, the robot "
-                             f"has n = {q.shape[-1]} joints")
-        return np.broadcast_to(d, q.shape).copy()
+                             f"has n = {v.shape[-1]} velocity coordinates")
+        return np.broadcast_to(d, v.shape).copy()
 
     def sampled(self, times, n):
         """The torques at ``times`` of a disturbance of time only, one row per time.
@@ -180,8 +180,7 @@ class Sum(Disturbance):
         self.terms = tuple(d for s in ds for d in (s.terms if isinstance(s, Sum) else (s,)))
 
     def __call__(self, t, q, v):
-        q = np.asarray(q, dtype=float)
-        out = np.zeros(q.shape)
+        out = np.zeros(np.shape(v))
         for d in self.terms:
             out = out + d(t, q, v)
         return out
