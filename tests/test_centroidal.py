@@ -166,3 +166,31 @@ def test_a_massless_robot_has_no_centre_of_mass(tmp_path):
             dyn.center_of_mass([0.1])
         with pytest.raises(ValueError, match="centroidal momentum matrix is undefined"):
             dyn.centroidal_momentum_matrix([0.1])
+
+
+@pytest.mark.parametrize("backend", ["ga", "pinocchio"])
+@pytest.mark.parametrize("name", ["solo12", "go1"])
+def test_momentum_is_conserved_in_free_flight_without_gravity(name, backend):
+    """No gravity, no joint torque, no contact: the centroidal momentum does not change,
+    ḣg = Ag q̈ + Ȧg v = 0 at every state, with q̈ the free forward dynamics; and it stays
+    constant along a simulated flight (RK4, to the integrator's error)."""
+    dyn = motordyn.load(name, backend, gravity=(0.0, 0.0, 0.0))
+    rng = np.random.default_rng(11)
+    q = dyn.random_configuration(rng, STATES)
+    v = rng.uniform(-1, 1, (STATES, dyn.nv))
+    qdd = dyn.forward_dynamics(q, v, np.zeros_like(v))
+    hg = dyn.centroidal_momentum(q, v)
+    rate = (np.einsum("bij,bj->bi", dyn.centroidal_momentum_matrix(q), qdd)
+            + np.einsum("bij,bj->bi", dyn.centroidal_map_time_derivative(q, v), v))
+    assert np.abs(rate).max() <= 1e-12 * max(1.0, np.abs(hg).max(), np.abs(qdd).max())   # measured 2.5e-16, 5.3e-16
+    # the same along a flight: 100 RK4 steps of 1 ms
+    f = lambda q, v: (v, dyn.forward_dynamics(q, v, np.zeros_like(v)))          # noqa: E731
+    x, dt = (q, v), 1e-3
+    for _ in range(100):
+        k1 = f(*x)
+        k2 = f(dyn.integrate(x[0], k1[0], dt / 2), x[1] + dt / 2 * k1[1])
+        k3 = f(dyn.integrate(x[0], k2[0], dt / 2), x[1] + dt / 2 * k2[1])
+        k4 = f(dyn.integrate(x[0], k3[0], dt), x[1] + dt * k3[1])
+        x = (dyn.integrate(x[0], (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]) / 6, dt),
+             x[1] + dt * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]) / 6)
+    assert np.abs(dyn.centroidal_momentum(*x) - hg).max() <= 1e-7 * max(1.0, np.abs(hg).max())   # measured 3.4e-9, 1.6e-9
