@@ -114,14 +114,15 @@ def test_frame_placements_equal_oMf_for_every_link(case):
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-def test_the_compiled_backend_inherits_the_reference():
-    """``FastGADynamics`` runs the numpy reference's frame terms (no kernel of its own)."""
+def test_the_compiled_backend_agrees_with_the_reference():
+    """``FastGADynamics``: its compiled frame Jacobian equals the numpy reference's to rounding,
+    and its J̇ is the reference's own (no kernel of its own), bit for bit."""
     fast = motordyn.load("go1", fast=True)
     ref = _load("go1", "ga")
     assert isinstance(fast, FastGADynamics) and fast.frame_names == ref.frame_names
     q = fast.random_configuration(seed=3, size=2)
     v = np.random.default_rng(3).standard_normal((2, fast.nv))
     for r in REFERENCES:
-        np.testing.assert_array_equal(fast.frame_jacobian(q, "FL_foot", r), ref.frame_jacobian(q, "FL_foot", r))
+        _close(fast.frame_jacobian(q, "FL_foot", r), ref.frame_jacobian(q, "FL_foot", r), f"go1 J {r}")
         np.testing.assert_array_equal(fast.frame_jacobian_time_derivative(q, v, "RR_foot", r),
                                       ref.frame_jacobian_time_derivative(q, v, "RR_foot", r))

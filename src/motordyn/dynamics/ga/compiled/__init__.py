@@ -8,7 +8,8 @@
   repairs an unreadable cache entry;
 - the numba kernels: ``kernels`` (one state at a time), ``kernels_aba``, ``kernels_derivatives``,
   ``kernels_one``, the batch-SIMD blocks ``kernels_simd``, ``kernels_simd_solve`` and
-  ``kernels_simd_hamilton``, and the shared ``kernels_algebra``, ``kernels_robot`` and ``kernels_stream``.
+  ``kernels_simd_hamilton``, the whole-body ``kernels_whole_body`` (frame Jacobians, ``Ag``, contact
+  dynamics), and the shared ``kernels_algebra``, ``kernels_robot`` and ``kernels_stream``.
 
 This layer may import the reference it falls back to (:mod:`motordyn.dynamics.ga`) and the
 contract; the reference never imports it.

@@ -26,6 +26,7 @@ from motordyn.dynamics.ga.compiled import kernels_derivatives as KD
 from motordyn.dynamics.ga.compiled import kernels_simd as KS
 from motordyn.dynamics.ga.compiled import kernels_simd_hamilton as KH
 from motordyn.dynamics.ga.compiled import kernels_simd_solve as KL
+from motordyn.dynamics.ga.compiled import kernels_whole_body as KW
 from motordyn.dynamics.ga.compiled.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.ga.compiled.kernel_cache import first_call
 from motordyn.dynamics.ga.compiled.kernels_stream import STREAM_BYTES
@@ -83,10 +84,12 @@ def _canonical(x):
 
 
 _F64 = np.dtype(np.float64)
+#: the frame references as the kernels number them
+_REFERENCES = {"world": KW.WORLD, "local_world_aligned": KW.LOCAL_WORLD_ALIGNED, "local": KW.LOCAL}
 #: driver name → its (one-state, serial, parallel) compilations (the serial one where a driver
 #: has no ``*_one`` variant)
 _DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL[name]), m.SERIAL[name], m.PARALLEL[name])
-            for m in (K, KA, KD, KS, KH, KL) for name in m.SERIAL if not name.endswith("_one")}
+            for m in (K, KA, KD, KS, KH, KL, KW) for name in m.SERIAL if not name.endswith("_one")}
 
 
 def _robot(model, col, Gc, Gr):
@@ -357,3 +360,34 @@ class FastGADynamics(GADynamics):
         if self._run("jacobians_dot", q, (v,), (frame != "world", J)):
             return J
         return GADynamics._jacobians_dot(self, q, v, frame)
+
+    # ------------------------------------------------------------ whole-body terms (kernels_whole_body.py)
+    def _frame_row(self, k, code):
+        """Frame ``k`` as the kernels take it: ``[body, code, H_f]`` (``code`` a reference or a size)."""
+        return np.concatenate([[self.model.frame_table.body[k], code], self._frame_home[k]])
+
+    def _frame_jacobian(self, q, k, reference):
+        J = np.empty((len(q), 6, self.nv))
+        if self._run("frame_jacobian", q, (self._frame_row(k, _REFERENCES[reference]),), (J,)):
+            return J
+        return GADynamics._frame_jacobian(self, q, k, reference)
+
+    def _centroidal_map(self, q):
+        Ag = np.empty((len(q), 6, self.nv))
+        if self._run("centroidal_map", q, (), (Ag,)):
+            return Ag
+        return GADynamics._centroidal_map(self, q)
+
+    def _contact_dynamics(self, q, v, tau, contacts, ks, b):
+        if not contacts:
+            return GADynamics._contact_dynamics(self, q, v, tau, contacts, ks, b)
+        rows = np.array([self._frame_row(k, c.size) for c, k in zip(contacts, ks)])
+        B, m = len(q), int(rows[:, 1].sum())
+        qdd, lam, diag = np.empty((B, self.nv)), np.empty((B, m)), np.empty((B, 4))
+        bacc = np.zeros((B, m)) if b is None else b
+        if not self._run("contact_dynamics", q, (v, tau, bacc, rows), (qdd, lam, diag)):
+            return GADynamics._contact_dynamics(self, q, v, tau, contacts, ks, b)
+        self._check(q, diag[:, :2])
+        if refused_any(diag[:, 2:]):                 # redundant contacts: the reference names them
+            return GADynamics._contact_dynamics(self, q, v, tau, contacts, ks, b)
+        return qdd, lam

@@ -415,6 +415,27 @@ def cholesky_subst(Lc, b, x):
 
 
 @njit(inline="always", **JIT)
+def upper_solve(Lc, b, x):
+    """``x = U⁻¹ b`` by back substitution (``U = Lc`` upper triangular): :func:`cholesky_subst`'s first half."""
+    n = Lc.shape[0]
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for k in range(i + 1, n):
+            acc -= Lc[i, k] * x[k]
+        x[i] = acc / Lc[i, i]
+
+
+@njit(inline="always", **JIT)
+def upper_t_solve(Lc, x):
+    """``x ← U⁻ᵀ x`` in place by forward substitution: :func:`cholesky_subst`'s second half."""
+    for i in range(Lc.shape[0]):
+        acc = x[i]
+        for k in range(i):
+            acc -= Lc[k, i] * x[k]
+        x[i] = acc / Lc[i, i]
+
+
+@njit(inline="always", **JIT)
 def cholesky_solve(M, b, x):
     """Solve ``M x = b`` by a Cholesky factor; returns ``(min, max)`` of its diagonal.
 
