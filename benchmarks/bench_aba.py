@@ -141,7 +141,7 @@ def anchors(B=10000):
             numba.set_num_threads(th)
             pool = pin.ModelPool(m, th)
             t_pub = best(lambda: fd.forward_dynamics(q, v, tau))
-            t_aba = best(lambda: fd._run("aba", q, (v, tau), (out, diag))) if fd.Gc is None else float("nan")
+            t_aba = best(lambda: fd._run("aba", q, (v, tau), (out, diag))) if fd._Gc is None else float("nan")
             t_chol = best(lambda: fd._run("forward", q, (v, tau), (out, diag)))
             t_loop = best(loop)
             t_batch = best(lambda: pin.abaInParallel(th, pool, qF, vF, tF, aF))

@@ -173,7 +173,7 @@ def test_mimic_robots_keep_the_cholesky_route(monkeypatch):
     monkeypatch.setattr(ga_module, "ABA_MIN_DOF_NUMPY", 1)
     for fast in (True, False):
         dyn = motordyn.load("panda", fast=fast)
-        assert dyn.Gc is not None and not aba_applies(dyn, 1)
+        assert dyn._Gc is not None and not aba_applies(dyn, 1)
         rng = np.random.default_rng(5)
         q = dyn.cspace.random(rng, 3)
         v, tau = rng.uniform(-1, 1, (2, 3, dyn.nv))

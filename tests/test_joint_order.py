@@ -118,7 +118,7 @@ def test_go1_centre_of_mass_the_issue_symptom():
 def test_pinocchio_backend_does_not_permute(name):
     """The backend's joints are Pinocchio's joints 1, 2, ... in order; on go1 and talos ``q`` is not touched."""
     p = motordyn.load(name, "pinocchio")
-    assert p.jid == list(range(1, p.model.njoints))
+    assert p._jid == list(range(1, p.model.njoints))
     if name in ("go1", "talos"):
         assert p._identity and p._vid
 

@@ -56,7 +56,7 @@ def test_conforms_and_agrees(source):
 def test_panda_mimic_is_mujocos_equality_reduced_by_the_coupling():
     mj = motordyn.load("panda", "mujoco")
     assert mj.mimic == ("panda_finger_joint2",) and mj.model.neq == 1      # MuJoCo's own equality
-    assert mj.nv == 8 and mj.model.nv == 9 and mj.G.sum(0)[-1] == 2.0
+    assert mj.nv == 8 and mj.model.nv == 9 and mj._G.sum(0)[-1] == 2.0
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")

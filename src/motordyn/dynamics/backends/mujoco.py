@@ -164,7 +164,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
                          frame_names=frame_names)
         if self.cspace.euclidean:                    # C by polarization (exact; ``_coriolis``)
             self.capabilities = type(self).capabilities | {"coriolis"}
-        self.bid = np.array([model.jnt_bodyid[jid[nm]] for nm in self.body_names], dtype=int)
+        self._bid = np.array([model.jnt_bodyid[jid[nm]] for nm in self.body_names], dtype=int)
         self._build_maps(jid, layout, mimic)
 
     @classmethod
@@ -221,7 +221,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
             else:
                 src[a], mu[a], off[a] = iq, k, o
                 G[d, iv] = k
-        self._src, self._mu, self._off, self.G = src, mu, off, G
+        self._src, self._mu, self._off, self._G = src, mu, off, G
         self._weld = np.array(m.body_weldid)
 
     def _rebuild_args(self):
@@ -241,9 +241,9 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
     # ------------------------------------------------------------ conversions
     def _W(self, q):
         """``qvel = W(q) v``, (B, model.nv, nv): ``G`` with each free joint's linear rows turned by R."""
-        W = np.broadcast_to(self.G, (len(q),) + self.G.shape).copy()
+        W = np.broadcast_to(self._G, (len(q),) + self._G.shape).copy()
         for iq, iv, d in self._free:
-            W[:, d:d + 3] = np.einsum("bij,jk->bik", _rotations(q[:, iq + 3:iq + 7]), self.G[d:d + 3])
+            W[:, d:d + 3] = np.einsum("bij,jk->bik", _rotations(q[:, iq + 3:iq + 7]), self._G[d:d + 3])
         return W
 
     def _states(self, q, v=None, a=None):
@@ -340,7 +340,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         def f(d):
             out = np.empty((self.n_bodies, 6, m.nv))
             jp, jr = np.empty((3, m.nv)), np.empty((3, m.nv))
-            for k, b in enumerate(self.bid):
+            for k, b in enumerate(self._bid):
                 mujoco.mj_jacBody(m, d, jp, jr, int(b))
                 out[k, :3], out[k, 3:] = jr, jp + np.cross(d.xpos[b], jr.T).T
             return out
@@ -355,8 +355,8 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
 
         def f(d):
             out = np.zeros((self.n_bodies + nb, 4, 4))
-            out[:self.n_bodies, :3, :3] = d.xmat[self.bid].reshape(-1, 3, 3)
-            out[:self.n_bodies, :3, 3], out[:self.n_bodies, 3, 3] = d.xpos[self.bid], 1.0
+            out[:self.n_bodies, :3, :3] = d.xmat[self._bid].reshape(-1, 3, 3)
+            out[:self.n_bodies, :3, 3], out[:self.n_bodies, 3, 3] = d.xpos[self._bid], 1.0
             R = d.ximat.reshape(-1, 3, 3)
             out[self.n_bodies:, :3, :3] = np.einsum("bij,bj,bkj->bik", R, m.body_inertia, R)
             out[self.n_bodies:, :3, 3] = d.xipos
@@ -370,7 +370,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
     def _group(self, x):
         """Sum MuJoCo-body quantities ``x`` (B, nbody, ...) into motordyn bodies (welded groups)."""
         out = np.zeros((x.shape[0], self.n_bodies) + x.shape[2:])
-        for k, b in enumerate(self.bid):
+        for k, b in enumerate(self._bid):
             out[:, k] = x[:, self._weld == b].sum(1)
         return out
 
@@ -397,7 +397,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
     def _expand(self, s):
         """Twists of motordyn bodies (B, n_bodies, 6) → of every MuJoCo body (B, nbody, 6); 0 if welded to the world."""
         out = np.zeros((s.shape[0], self.model.nbody, 6))
-        for k, b in enumerate(self.bid):
+        for k, b in enumerate(self._bid):
             out[:, self._weld == b] = s[:, k:k + 1]
         return out
 

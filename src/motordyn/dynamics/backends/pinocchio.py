@@ -129,7 +129,7 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
         super().__init__(joint_names, source, joints, body_names=body_names,
                          floating_base=any(j.kind == "floating" for j, _, _ in joints), mimic=tuple(mimic),
                          frame_names=frame_names)
-        self.jid = [jid[nm] for nm in self.body_names]
+        self._jid = [jid[nm] for nm in self.body_names]
         self._build_maps(jid, layout, mimic)
 
     @classmethod
@@ -205,7 +205,7 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
         self._cos, self._sin = np.flatnonzero(trig == 1), np.flatnonzero(trig == 2)
         self._identity = (not self._affine and not trig.any() and m.nq == self.nq
                           and np.array_equal(src, np.arange(m.nq)))
-        self.G = G
+        self._G = G
         self._vid = np.array_equal(G, np.eye(m.nv)) and m.nv == self.nv
         self._lower = np.tril_indices(m.nv, -1)
 
@@ -238,15 +238,15 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
 
     def _vs(self, v):
         """Our velocities (B, nv) → Pinocchio's ``G v`` (B, model.nv): the identity without mimic joints."""
-        return v if self._vid else v @ self.G.T
+        return v if self._vid else v @ self._G.T
 
     def _back(self, x):
         """Pinocchio vectors (..., model.nv) → ours, ``Gᵀ x``."""
-        return x if self._vid else x @ self.G
+        return x if self._vid else x @ self._G
 
     def _back2(self, X):
         """Pinocchio matrices (B, model.nv, model.nv) → ours, ``Gᵀ X G``."""
-        return X if self._vid else np.einsum("ci,bcd,dj->bij", self.G, X, self.G)
+        return X if self._vid else np.einsum("ci,bcd,dj->bij", self._G, X, self._G)
 
     def _map(self, fn, shape, q, *vs):
         """Apply ``fn(data, pin_q, pin_v...)`` to every state of a batch; stack as (B, *shape)."""
@@ -331,7 +331,7 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
 
         def f(d, q):
             pin.computeJointJacobians(m, d, q)
-            return [pin.getJointJacobian(m, d, j, rf)[_ANGULAR_FIRST] for j in self.jid]
+            return [pin.getJointJacobian(m, d, j, rf)[_ANGULAR_FIRST] for j in self._jid]
         return self._vjac(self._map(f, (self.n_bodies, 6, m.nv), q))
 
     def _jacobians_dot(self, q, v, frame):
@@ -339,11 +339,11 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
 
         def f(d, q, v):
             pin.computeJointJacobiansTimeVariation(m, d, q, v)
-            return [pin.getJointJacobianTimeVariation(m, d, j, rf)[_ANGULAR_FIRST] for j in self.jid]
+            return [pin.getJointJacobianTimeVariation(m, d, j, rf)[_ANGULAR_FIRST] for j in self._jid]
         return self._vjac(self._map(f, (self.n_bodies, 6, m.nv), q, v))
 
     def _vjac(self, J):
-        return J if self._vid else J @ self.G
+        return J if self._vid else J @ self._G
 
     def _hamiltonian_blocks(self, q, p):
         """``M⁻¹``, ``v`` and ``K = ∂(M u)/∂q|_{u=v} = ∂τ/∂q(q, 0, v) - ∂g/∂q`` (exact)."""
@@ -385,27 +385,27 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
             pin.forwardKinematics(self.model, d, q)
         else:
             pin.forwardKinematics(self.model, d, q, v)
-        return [d.oMi[j] for j in self.jid]
+        return [d.oMi[j] for j in self._jid]
 
     def _twists(self, q, v):
         def f(d, q, v):
-            return [_six(M.act(d.v[j])) for j, M in zip(self.jid, self._kin(d, q, v))]
+            return [_six(M.act(d.v[j])) for j, M in zip(self._jid, self._kin(d, q, v))]
         return self._map(f, (self.n_bodies, 6), q, v)
 
     def _body_momenta(self, q, v):
         def f(d, q, v):
-            return [_six(M.act(self.model.inertias[j] * d.v[j])) for j, M in zip(self.jid, self._kin(d, q, v))]
+            return [_six(M.act(self.model.inertias[j] * d.v[j])) for j, M in zip(self._jid, self._kin(d, q, v))]
         return self._map(f, (self.n_bodies, 6), q, v)
 
     def _placements(self, q):
         return self._map(lambda d, q: [M.homogeneous for M in self._kin(d, q)], (self.n_bodies, 4, 4), q)
 
     def _body_masses(self):
-        return np.array([self.model.inertias[j].mass for j in self.jid])
+        return np.array([self.model.inertias[j].mass for j in self._jid])
 
     def _body_coms(self, q):
         def f(d, q):
-            return [M.act(self.model.inertias[j].lever) for j, M in zip(self.jid, self._kin(d, q))]
+            return [M.act(self.model.inertias[j].lever) for j, M in zip(self._jid, self._kin(d, q))]
         return self._map(f, (self.n_bodies, 3), q)
 
     def _body_energies(self, q, v):
@@ -419,8 +419,8 @@ class PinocchioDynamics(PinocchioFrames, PinocchioCentroidal, PinocchioContacts,
         def regressors(d, q, v):
             return np.concatenate((pin.computeKineticEnergyRegressor(m, d, q, v),
                                    pin.computePotentialEnergyRegressor(m, d, q)))
-        pi = np.array([m.inertias[j].toDynamicParameters() for j in self.jid]).reshape(-1, 10)
-        Y = self._map(regressors, (2, m.njoints - 1, 10), q, v)[:, :, np.array(self.jid, dtype=int) - 1]
+        pi = np.array([m.inertias[j].toDynamicParameters() for j in self._jid]).reshape(-1, 10)
+        Y = self._map(regressors, (2, m.njoints - 1, 10), q, v)[:, :, np.array(self._jid, dtype=int) - 1]
         E = (Y * pi).sum(-1)
         return E[:, 0], E[:, 1]
 

@@ -112,7 +112,7 @@ class Dynamics(PublicInterface, abc.ABC):
     nq, nv : int
         Sizes of ``q`` and of ``v`` (``a``, ``τ``, ``p``).
     n : int
-        ``nv``.
+        ``nv``, the article's ``n`` (its formulas count joints so).
     joint_names, body_names : tuple of str
     n_bodies : int
     floating_base : bool

@@ -78,7 +78,7 @@ def aba_applies(dyn, min_dof):
     -------
     bool
     """
-    return dyn.Gc is None and dyn.nv >= min_dof
+    return dyn._Gc is None and dyn.nv >= min_dof
 
 
 def articulated_accelerations(dyn, q, v, tau):
@@ -87,7 +87,7 @@ def articulated_accelerations(dyn, q, v, tau):
     Parameters
     ----------
     dyn : GADynamics
-        Without mimic coupling (``dyn.Gc is None``): columns are the velocity coordinates.
+        Without mimic coupling (``dyn._Gc is None``): columns are the velocity coordinates.
     q : ndarray, shape (B, nq)
     v, tau : ndarray, shape (B, nv)
 
@@ -101,7 +101,7 @@ def articulated_accelerations(dyn, q, v, tau):
     """
     _, L, N, _ = dyn._kinematics(q)
     s, s_up = dyn._velocities(L, v)
-    start = np.searchsorted(dyn.col, np.arange(len(dyn.parent) + 1))        # body i: columns start[i]:start[i+1]
+    start = np.searchsorted(dyn._col, np.arange(len(dyn.parent) + 1))        # body i: columns start[i]:start[i+1]
     c = ga.bracket(s, s - s_up)                                              # c_i = [s_i, S_i q̇_i]
     NA = N.copy()                                                            # N^A_i
     pA = ga.cobracket(s, np.einsum("bnij,bnj->bni", N, s))                   # p^A_i = {s_i, N_i s_i}
@@ -131,7 +131,7 @@ def articulated_accelerations(dyn, q, v, tau):
     qdd, sd = np.empty((B, dyn.nv)), np.empty_like(s)
     for i, p in enumerate(dyn.parent):                                       # forward pass
         cols = slice(start[i], start[i + 1])
-        a = (-dyn.Gr if p < 0 else sd[:, p]) + c[:, i]                       # ṡ_λ + c_i
+        a = (-dyn._Gr if p < 0 else sd[:, p]) + c[:, i]                       # ṡ_λ + c_i
         qdd[:, cols] = y[:, cols] - np.einsum("bkx,bx->bk", W[:, cols], a)  # D⁻¹ (u - Uᵀ a)
         sd[:, i] = a + np.einsum("bk,bkx->bx", qdd[:, cols], L[:, cols])     # ṡ_i = a + S q̈
     return qdd, bad | diagonal_rule(lo, hi)

@@ -63,13 +63,13 @@ class GACentroidal:
     def _momentum_columns(self, q):
         """``℘_c = N^c_body(c) L_c`` (B, n_cols, 6), the lines, inertias, and the centre of mass."""
         _, L, N, com = self._kinematics(q)
-        Nc = self._subtree_sum(N)[:, self.col]
+        Nc = self._subtree_sum(N)[:, self._col]
         return np.einsum("bcij,bcj->bci", Nc, L), L, N, self._com_of(com)
 
     def _about_com(self, cols, c):
         """Columns (B, n_cols, 6) about the origin → ``Ag``-like (B, 6, nv): about ``c``, reduced, linear first."""
         A = np.swapaxes(_to_com(c, cols), 1, 2)
-        return A if self.Gc is None else A @ self.Gc
+        return A if self._Gc is None else A @ self._Gc
 
     def _centroidal_map(self, q):
         cols, _, _, c = self._momentum_columns(q)
@@ -85,9 +85,9 @@ class GACentroidal:
         E = np.eye(6)
         NE = np.swapaxes(N, -1, -2)                                          # rows: N_j e_k
         Nd = ga.cobracket(s[:, :, None], NE) - np.einsum("bnij,bnkj->bnki", N, ga.bracket(s[:, :, None], E))
-        Ndc = self._subtree_sum(np.swapaxes(Nd, -1, -2))[:, self.col]        # Ṅ^c as matrices
-        Nc = self._subtree_sum(N)[:, self.col]
-        Ld = ga.bracket(s[:, self.col], L)                                   # L̇_c = [s_body(c), L_c]
+        Ndc = self._subtree_sum(np.swapaxes(Nd, -1, -2))[:, self._col]        # Ṅ^c as matrices
+        Nc = self._subtree_sum(N)[:, self._col]
+        Ld = ga.bracket(s[:, self._col], L)                                   # L̇_c = [s_body(c), L_c]
         rate = np.einsum("bcij,bcj->bci", Ndc, L) + np.einsum("bcij,bcj->bci", Nc, Ld)
         cols = np.einsum("bcij,bcj->bci", Nc, L)                             # ℘_c = [j_c; p_c]
         cdot = np.einsum("bnij,bnj->bi", N, s)[:, 3:] / self._total_mass()   # ċ = p / m

@@ -48,17 +48,17 @@ class GADerivatives:
     def _subtree_sums(self, r):
         """``Σ_{i ⪰ j} r_ki`` for every direction: (B, K, n, 6), masked to each direction's subtree."""
         B, K = r.shape[:2]
-        r = np.where(self.model.ancestors[self.col][None, :, :, None], r, 0.0)
+        r = np.where(self.model.ancestors[self._col][None, :, :, None], r, 0.0)
         return self._subtree_sum(r.reshape((B * K,) + r.shape[2:])).reshape(r.shape)
 
     def _at_columns(self, D, L):
         """``T[c, k] = L_c · D_k(body(c))``, (B, n_cols, n_cols)."""
-        return np.einsum("bkcx,bcx->bck", D[:, :, self.col], L)
+        return np.einsum("bkcx,bcx->bck", D[:, :, self._col], L)
 
     def _dtau_col(self, st):
         """``∂τ/∂q``, ``∂τ/∂v`` in columns (B, n_cols, n_cols), from one state of the recursion."""
         L, N, s, P = st["L"], st["N"], st["s"], st["P"]
-        sp, ap = st["s_up"][:, self.col], st["sd_up"][:, self.col]          # parent of body(k)
+        sp, ap = st["s_up"][:, self._col], st["sd_up"][:, self._col]          # parent of body(k)
         Lk = L[:, :, None]                                                   # (B, K, 1, 6)
         rel = s[:, None] - sp[:, :, None]                                    # s_i - s_p
         # position: the non-covariant part of ∂f_i/∂q_k
@@ -67,24 +67,24 @@ class GADerivatives:
         eb = np.broadcast_to(e, rel.shape)
         r = _mv(N, ed) + ga.cobracket(eb, P[:, None]) + ga.cobracket(s[:, None], _mv(N, eb))
         dq = self._at_columns(self._subtree_sums(r), L)
-        Fk = st["F"][:, self.col]                                            # F_body(k)
+        Fk = st["F"][:, self._col]                                            # F_body(k)
         cross = ga.pair(Fk[:, None], ga.bracket(L[:, :, None], L[:, None]))  # F_k · [L_c, L_k]
-        dq = dq + np.where(self.strict_anc[None], cross, 0.0)
+        dq = dq + np.where(self._strict_anc[None], cross, 0.0)
         # velocity: ∂s_i/∂v_k = L_k, ∂ṡ_i/∂v_k = [s_body(k), L_k] + [L_k, s_i - s_p]
         Lb = np.broadcast_to(Lk, rel.shape)
-        sdv = ga.bracket(s[:, self.col], L)[:, :, None] + ga.bracket(Lk, rel)
+        sdv = ga.bracket(s[:, self._col], L)[:, :, None] + ga.bracket(Lk, rel)
         r = _mv(N, sdv) + ga.cobracket(Lb, P[:, None]) + ga.cobracket(s[:, None], _mv(N, Lb))
         dv = self._at_columns(self._subtree_sums(r), L)
         return dq, dv
 
     # ------------------------------------------------------------ the contract's terms
     def _rnea_derivatives(self, q, v, a):
-        dq, dv = self._dtau_col(self._ne_state(q, v, a, -self.Gr))
+        dq, dv = self._dtau_col(self._ne_state(q, v, a, -self._Gr))
         return self._reduce(dq), self._reduce(dv)
 
     def _gravity_derivative(self, q):
         z = np.zeros((len(q), self.nv))
-        return self._reduce(self._dtau_col(self._ne_state(q, z, z, -self.Gr))[0])
+        return self._reduce(self._dtau_col(self._ne_state(q, z, z, -self._Gr))[0])
 
     def _jacobians(self, q, frame):
         D, L, _, _ = self._kinematics(q)
@@ -93,7 +93,7 @@ class GADerivatives:
     def _jacobians_dot(self, q, v, frame):
         D, L, _, _ = self._kinematics(q)
         s, _ = self._velocities(L, self._cols(v))
-        Ld = self._frame_jacobians(ga.bracket(s[:, self.col], L), D, "world")   # L̇_c = [s_j, L_c]
+        Ld = self._frame_jacobians(ga.bracket(s[:, self._col], L), D, "world")   # L̇_c = [s_j, L_c]
         if frame == "world":
             return Ld
         t = ga.translation(ga.gp(D, self.model.frames))                     # body origins
@@ -106,9 +106,9 @@ class GADerivatives:
 
     def _frame_jacobians(self, Lc, D, frame):
         """Columns ``L_c`` of every body ``i`` with ``body(c) ⪯ i``, (B, n_bodies, 6, nv), reduced by G."""
-        J = np.einsum("ci,bcx->bixc", self.model.ancestors[self.col].astype(float), Lc)
-        if self.Gc is not None:
-            J = J @ self.Gc
+        J = np.einsum("ci,bcx->bixc", self.model.ancestors[self._col].astype(float), Lc)
+        if self._Gc is not None:
+            J = J @ self._Gc
         if frame == "world":
             return J
         return _shift(J, ga.translation(ga.gp(D, self.model.frames)))
@@ -121,12 +121,12 @@ class GADerivatives:
         ``({L_k, Pc_k} + Nc_k e_k) · [w_c, L_c]``.  (B, n_cols, n_cols), rows ``c``, columns ``k``.
         """
         Z = ga.bracket(w, L)                                                 # [w_c, L_c]
-        Ncc, Pcc = Nc[:, self.col], Pc[:, self.col]
+        Ncc, Pcc = Nc[:, self._col], Pc[:, self._col]
         inner = (np.einsum("bcij,bcj,bki->bck", Ncc, Z, e)
                  + ga.pair(Pcc[:, :, None], ga.bracket(e[:, None], L[:, :, None])))
         outer = (-ga.pair(Pcc[:, None], ga.bracket(L[:, None], Z[:, :, None]))
                  + np.einsum("bkij,bcj,bki->bck", Ncc, Z, e))
-        return np.where(self.anc.T[None], inner, 0.0) + np.where(self.strict_anc[None], outer, 0.0)
+        return np.where(self._anc.T[None], inner, 0.0) + np.where(self._strict_anc[None], outer, 0.0)
 
     def _hamiltonian_blocks(self, q, p):
         """``M⁻¹``, ``K = ∂(M u)/∂q|_{u=v}``, ``∂g/∂q`` and the kinetic blocks at ``v = M⁻¹ p``."""
@@ -140,14 +140,14 @@ class GADerivatives:
         dg = self._gravity_derivative(q)
         s, s_up = self._velocities(L, self._cols(v))
         Pc = self._subtree_sum(np.einsum("bnij,bnj->bni", N, s))
-        e = ga.bracket(s_up[:, self.col], L)
-        kin = self._pair_derivatives(Nc, Pc, L, s_up[:, self.col], e)       # ∂T/∂q at fixed v, by ∂q
-        rho = self._pair_derivatives(Nc, Pc, L, s[:, self.col], e)          # ∂(Cᵀv)/∂q at fixed v
-        Z = ga.bracket(s[:, self.col], L)                                    # ∂(Cᵀv)/∂v at fixed q
-        Ncc, Pcc = Nc[:, self.col], Pc[:, self.col]
-        rho_v = (np.where(self.anc.T[None], np.einsum("bcij,bcj,bki->bck", Ncc, Z, L)
+        e = ga.bracket(s_up[:, self._col], L)
+        kin = self._pair_derivatives(Nc, Pc, L, s_up[:, self._col], e)       # ∂T/∂q at fixed v, by ∂q
+        rho = self._pair_derivatives(Nc, Pc, L, s[:, self._col], e)          # ∂(Cᵀv)/∂q at fixed v
+        Z = ga.bracket(s[:, self._col], L)                                    # ∂(Cᵀv)/∂v at fixed q
+        Ncc, Pcc = Nc[:, self._col], Pc[:, self._col]
+        rho_v = (np.where(self._anc.T[None], np.einsum("bcij,bcj,bki->bck", Ncc, Z, L)
                           + ga.pair(Pcc[:, :, None], ga.bracket(L[:, None], L[:, :, None])), 0.0)
-                 + np.where(self.strict_anc[None], np.einsum("bkij,bcj,bki->bck", Ncc, Z, L), 0.0))
+                 + np.where(self._strict_anc[None], np.einsum("bkij,bcj,bki->bck", Ncc, Z, L), 0.0))
         return Minv, K, dg, self._reduce(kin), self._reduce(rho), self._reduce(rho_v)
 
     def _hamiltonian_hessian(self, q, p):

@@ -66,7 +66,7 @@ class GAFrames:
         D, L, _, _ = self._kinematics(q)
         X = self._frame_motors(D, np.array([k]))[:, 0]
         b = int(self.model.frame_table.body[k])
-        moves = self.model.ancestors[self.col, b] if b >= 0 else np.zeros(len(self.col), dtype=bool)
+        moves = self.model.ancestors[self._col, b] if b >= 0 else np.zeros(len(self._col), dtype=bool)
         return X, b, L * moves[None, :, None], L
 
     @staticmethod
@@ -88,8 +88,8 @@ class GAFrames:
     def _frame_columns(self, cols):
         """Columns (B, n_cols, 6) → the Jacobian (B, 6, nv), reduced by the coupling, linear rows first."""
         J = np.swapaxes(cols, 1, 2)
-        if self.Gc is not None:
-            J = J @ self.Gc
+        if self._Gc is not None:
+            J = J @ self._Gc
         return _linear_first(J, axis=1)
 
     @staticmethod
@@ -140,5 +140,5 @@ class GAFrames:
 
     def _frame_jacobian_dot(self, q, v, k, reference):
         X, _, s, s_all, _, Lb, _ = self._frame_twist(q, v, k)
-        rel = s_all[:, self.col] - self._sigma(X, s, reference)[:, None]         # s_body(c) - σ
+        rel = s_all[:, self._col] - self._sigma(X, s, reference)[:, None]         # s_body(c) - σ
         return self._frame_columns(self._seen(self._reference_motor(X, reference), ga.bracket(rel, Lb)))

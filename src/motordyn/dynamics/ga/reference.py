@@ -88,20 +88,20 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         self.model = model
         self._shared = threading.local()          # one kinematics pass shared within a call
         self.parent = model.parent
-        self.Gr = np.r_[np.zeros(3), model.gravity]                         # Eq. 53
-        S, self.col, Gc = model.columns
-        self.screws = S
-        self.Gc = None if np.array_equal(Gc, np.eye(len(S), self.nv)) and len(S) == self.nv else Gc
-        anc = model.ancestors[np.ix_(self.col, self.col)]                   # body(a) ⪯ body(b)
-        self.anc, self.strict_anc = anc, anc & ~anc.T                      # body(a) ≺ body(b)
+        self._Gr = np.r_[np.zeros(3), model.gravity]                         # Eq. 53
+        S, self._col, Gc = model.columns
+        self._screws = S
+        self._Gc = None if np.array_equal(Gc, np.eye(len(S), self.nv)) and len(S) == self.nv else Gc
+        anc = model.ancestors[np.ix_(self._col, self._col)]                   # body(a) ⪯ body(b)
+        self._anc, self._strict_anc = anc, anc & ~anc.T                      # body(a) ≺ body(b)
         lb, self._lq, self._lmu, self._loff = model.line_joints
         self._lb = lb
-        self._lcol = np.array([int(np.flatnonzero(self.col == b)[0]) for b in lb], dtype=int)
-        self._lrot = np.any(self.screws[self._lcol, :3] != 0, axis=-1)      # revolute lines
+        self._lcol = np.array([int(np.flatnonzero(self._col == b)[0]) for b in lb], dtype=int)
+        self._lrot = np.any(self._screws[self._lcol, :3] != 0, axis=-1)      # revolute lines
         self._groups = [(i, j, model.idx_q[i]) for i, j in enumerate(model.joints)
                         if not (j.nq == 1 and j.nv == 1)]
         # bodies × columns: which columns move each body relative to its parent
-        self._own = (self.col[None, :] == np.arange(model.n_bodies)[:, None]).astype(float)
+        self._own = (self._col[None, :] == np.arange(model.n_bodies)[:, None]).astype(float)
 
     def _rebuild_args(self):
         """Pickled as its :class:`~motordyn.model.robot_model.RobotModel` (plain, immutable data)."""
@@ -114,15 +114,15 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
     # ------------------------------------------------------------ reduction by the coupling G
     def _cols(self, x):
         """Joint-space velocities (B, nv) → column velocities ``G x`` (B, n_cols)."""
-        return x if self.Gc is None else x @ self.Gc.T
+        return x if self._Gc is None else x @ self._Gc.T
 
     def _reduce(self, x):
         """Column vectors (B, n_cols) → ``Gᵀ x``; matrices (B, c, c) → ``Gᵀ X G``."""
-        if self.Gc is None:
+        if self._Gc is None:
             return x
         if x.ndim == 3:
-            return np.einsum("ci,bcd,dj->bij", self.Gc, x, self.Gc)
-        return x @ self.Gc
+            return np.einsum("ci,bcd,dj->bij", self._Gc, x, self._Gc)
+        return x @ self._Gc
 
     # ------------------------------------------------------------ kinematics
     def _joint_motors(self, q):
@@ -130,7 +130,7 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         mdl, B = self.model, len(q)
         E = np.empty((B, mdl.n_bodies, 8))
         half = -0.5 * (q[:, self._lq] * self._lmu + self._loff)              # mimic: m q_L + o
-        E[:, self._lb] = ga.exp(_reduced(half, self._lrot)[..., None] * self.screws[self._lcol])  # Eq. 9
+        E[:, self._lb] = ga.exp(_reduced(half, self._lrot)[..., None] * self._screws[self._lcol])  # Eq. 9
         for i, j, iq in self._groups:
             F = mdl.frames[i]
             E[:, i] = ga.gp(ga.gp(F, j.motor(q[:, iq:iq + j.nq])), ga.reverse(F))
@@ -154,7 +154,7 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         D = np.empty_like(E)
         for i, p in enumerate(self.parent):
             D[:, i] = E[:, i] if p < 0 else ga.gp(D[:, p], E[:, i])          # Eq. 7
-        L = ga.sandwich(D[:, self.col], self.screws)                         # Eq. 17
+        L = ga.sandwich(D[:, self._col], self._screws)                         # Eq. 17
         R, t = ga.rotation_matrix(D), ga.translation(D)
         com = np.einsum("bnij,nj->bni", R, mdl.com) + t
         Ic = R @ mdl.inertia_com @ np.swapaxes(R, -1, -2)
@@ -183,13 +183,13 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         _, L, N, _ = self._kinematics(q)
         vc, ac = self._cols(v), self._cols(a)
         s, _ = self._velocities(L, vc)
-        sd, _ = self._accelerations(L, s, vc, ac, -self.Gr)
+        sd, _ = self._accelerations(L, s, vc, ac, -self._Gr)
         f = _mv(N, sd) + ga.cobracket(s, _mv(N, s))                          # Eq. 44: N(ṡ - G) + {s, Ns}
-        return self._reduce(ga.pair(self._subtree_sum(f)[:, self.col], L))   # Eqs. 46, 51, 55
+        return self._reduce(ga.pair(self._subtree_sum(f)[:, self._col], L))   # Eqs. 46, 51, 55
 
     def _accelerations(self, L, s, vc, ac, base):
         """Rates ``ṡ_j = ṡ_λ(j) + Σ_c (a_c L_c + v_c [s_j, L_c])`` (Eq. 48) from ``ṡ = base`` at the root, and the parents'."""
-        Ld = ga.bracket(s[:, self.col], L)                                   # L̇_c = [s_j, L_c]
+        Ld = ga.bracket(s[:, self._col], L)                                   # L̇_c = [s_j, L_c]
         acc = np.einsum("kc,bcx->bkx", self._own, L * ac[..., None] + Ld * vc[..., None])
         sd, up = np.empty_like(s), np.empty_like(s)
         for i, p in enumerate(self.parent):                                 # Eq. 48
@@ -205,13 +205,13 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
 
     def _gravity(self, q):
         _, L, N, _ = self._kinematics(q)
-        return self._reduce(-ga.pair((self._subtree_sum(N) @ self.Gr)[:, self.col], L))  # Eqs. 52-54
+        return self._reduce(-ga.pair((self._subtree_sum(N) @ self._Gr)[:, self._col], L))  # Eqs. 52-54
 
     def _composite_mass(self, L, Nc):
         """``M_ab = L_a · N^c_j L_b`` for ``body(a) ⪯ body(b) = j``, mirrored; reduced by G."""
-        F = np.einsum("bcij,bcj->bci", Nc[:, self.col], L)                   # N^c_j L_b
+        F = np.einsum("bcij,bcj->bci", Nc[:, self._col], L)                   # N^c_j L_b
         X = np.einsum("bik,bjk->bij", L, F)                                  # L_a · N^c_j L_b
-        return self._reduce(np.where(self.anc, X, 0) + np.where(self.strict_anc.T, np.swapaxes(X, 1, 2), 0))
+        return self._reduce(np.where(self._anc, X, 0) + np.where(self._strict_anc.T, np.swapaxes(X, 1, 2), 0))
 
     def _mass(self, q):
         _, L, N, _ = self._kinematics(q)
@@ -228,14 +228,14 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         s, _ = self._velocities(L, self._cols(v))
         crm = _crm(s)
         Bk = 0.5 * (-np.swapaxes(crm, -1, -2) @ N - N @ crm + _bar(_mv(N, s)))
-        Nc, Bc = self._subtree_sum(N)[:, self.col], self._subtree_sum(Bk)[:, self.col]
-        Ld = ga.bracket(s[:, self.col], L)
+        Nc, Bc = self._subtree_sum(N)[:, self._col], self._subtree_sum(Bk)[:, self._col]
+        Ld = ga.bracket(s[:, self._col], L)
         Y = _mv(Nc, Ld) + _mv(Bc, L)
         upper = np.einsum("bik,bjk->bij", L, Y)                              # a ⪯ b: L_a · Y_b
         Z = np.einsum("bnji,bnj->bni", Nc, L)                                # N^cᵀ_a L_a
         W = np.einsum("bnji,bnj->bni", Bc, L)                                # B^cᵀ_a L_a
         lower = np.einsum("bik,bjk->bij", Z, Ld) + np.einsum("bik,bjk->bij", W, L)
-        return self._reduce(np.where(self.anc, upper, 0) + np.where(self.strict_anc.T, lower, 0))
+        return self._reduce(np.where(self._anc, upper, 0) + np.where(self._strict_anc.T, lower, 0))
 
     # ------------------------------------------------------------ momenta, energies
     def _twists(self, q, v):
@@ -248,7 +248,7 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
     def _momenta(self, q, v):
         _, L, N, _ = self._kinematics(q)
         P = _mv(N, self._velocities(L, self._cols(v))[0])
-        return self._reduce(ga.pair(self._subtree_sum(P)[:, self.col], L))   # Eq. 57: p_c = L_c · Σ P_j
+        return self._reduce(ga.pair(self._subtree_sum(P)[:, self._col], L))   # Eq. 57: p_c = L_c · Σ P_j
 
     def _body_energies(self, q, v):
         """Per-body ``(T_j, V_j)``: ``T_j = ½ P_j · s_j`` (Eq. 12), ``V_j = -m_j g · c_j``."""
@@ -273,8 +273,8 @@ class GADynamics(GADerivatives, GAFrames, GACentroidal, Dynamics):
         Nc = self._subtree_sum(N)
         v = self._solve(q, self._composite_mass(L, Nc), p)
         s, s_up = self._velocities(L, self._cols(v))
-        Pc = self._subtree_sum(_mv(N, s))[:, self.col]
-        return L, (Nc @ self.Gr)[:, self.col], s[:, self.col], s_up[:, self.col], Pc, v
+        Pc = self._subtree_sum(_mv(N, s))[:, self._col]
+        return L, (Nc @ self._Gr)[:, self._col], s[:, self._col], s_up[:, self._col], Pc, v
 
     def _hamiltonian_gradient(self, q, p):
         """``∂H/∂q_c = P^c_j · [L_c, s_λ(j)] - N^c_j(G) · L_c`` (Eq. 88, on the group), ``∂H/∂p = M⁻¹ p``.

@@ -163,7 +163,7 @@ class FastGADynamics(GADynamics):
 
     def __init__(self, model):
         super().__init__(model)
-        self._rb, self._numpy_motors = _robot(model, self.col, self.Gc, self.Gr)
+        self._rb, self._numpy_motors = _robot(model, self._col, self._Gc, self._Gr)
         self._pk = K.pack(self._rb)                    # what the drivers take
         self._pk_free = K.pack(self._rb._replace(Gr=np.zeros(6)))   # the same robot without gravity
         self._em1 = np.empty((1, 0, 8))                # one state's motors when the kernels make all
