@@ -152,6 +152,18 @@ def test_suite_catches_wrong_contact_forces(monkeypatch):
 def test_contact_rows_are_skipped_where_the_contact_rows_are_dependent():
     report = compare("planar_2dof", states=3, seed=0)                 # 2 dofs: a 3d contact is redundant
     assert {r.term: r.status for r in report.rows if r.term in CONTACT_TERMS} == dict.fromkeys(CONTACT_TERMS, "skipped")
+    assert "contact rows skipped: a 3d contact at 'link2' constrains dependent directions at 3 of 3 states" in report.note
+
+
+@pytest.mark.parametrize("robot, frame", [("planar_2dof", "link2"), ("ur5", "tool0"), ("panda", "panda_rightfinger"),
+                                          ("solo12", "HR_FOOT"), ("talos", "gripper_right_motor_double_link")])
+def test_the_contact_rows_hold_a_tool_or_a_foot(robot, frame):
+    """The contact goes on the last frame of the deepest body, never on a world-fixed link."""
+    import motordyn
+    from motordyn.analysis.whole_body import common_frames, contact_frame
+
+    dyns = (motordyn.load(robot), motordyn.load(robot, backend="pinocchio"))
+    assert contact_frame(dyns, common_frames(dyns)) == frame
 
 
 def test_report_json_roundtrip():

@@ -26,7 +26,7 @@ import numpy as np
 
 from motordyn.dynamics.contract.loading import load
 from motordyn.dynamics.contract.solve import singular_states
-from motordyn.analysis.whole_body import CONTACT_TERMS, Skip, common_frames, contact_terms, frame_terms
+from motordyn.analysis.whole_body import CONTACT_TERMS, Skip, common_frames, contact_frame, contact_terms, frame_terms
 
 __all__ = ["Row", "Report", "compare", "random_states", "reports_json", "TOLERANCE", "conditioning", "table"]
 
@@ -316,10 +316,11 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=N
         return Report(str(source), 0, states, seed, (), **meta)
     q, v, a, tau = random_states(ga, states, seed)
     bad, meta["cond"], meta["note"] = conditioning(ga, pin.mass_matrix(q))
-    rows = []
+    rows, skips = [], []
+    frames = common_frames((ga, pin))
     whole_body = [(term, ref, cap, solve, _bind(fn, ga, q, v, a, tau), _bind(fn, pin, q, v, a, tau))
-                  for term, ref, cap, solve, fn in frame_terms(common_frames((ga, pin)))
-                  + contact_terms(common_frames((ga, pin)))]
+                  for term, ref, cap, solve, fn in frame_terms(frames)
+                  + contact_terms(frames, contact_frame((ga, pin), frames))]
     for term, ref, cap, solve, f_ga, f_ref in _terms(ga, pin, q, v, a, tau) + whole_body:
         if cap is not None and not (ga.provides(cap) and pin.provides(cap)):
             rows.append(Row(term, ref, float("nan"), float("nan"), tol, "not provided"))
@@ -329,8 +330,11 @@ def compare(source, states=20, seed=0, tol=TOLERANCE, fast=None, floating_base=N
             t = tol * meta["cond"][1] if solve else tol
             try:
                 rows.append(_row(term, ref, f_ga(), f_ref(), t, solve))
-            except Skip:                          # (the contact's rows are dependent)
+            except Skip as e:                     # (the contact's rows are dependent)
                 rows.append(Row(term, ref, float("nan"), float("nan"), t, "skipped", solve))
+                skips += [] if str(e) in skips else [str(e)]
+    if skips:
+        meta["note"] = "; ".join(x for x in (meta.get("note", ""), *(f"contact rows skipped: {x}" for x in skips)) if x)
     if ga.mimic:
         rows, native = _native_mimic(source, pin, rows, q, v, a)
         meta["note"] = "; ".join(x for x in (meta.get("note", ""), native) if x)

@@ -19,7 +19,7 @@ from itertools import combinations
 import numpy as np
 
 from motordyn.analysis.consistency import SOLVES, TOLERANCE, conditioning, random_states, table
-from motordyn.analysis.whole_body import Skip, common_frames, contact_terms, frame_terms
+from motordyn.analysis.whole_body import Skip, common_frames, contact_frame, contact_terms, frame_terms
 from motordyn.dynamics.contract.base import NotProvidedError
 from motordyn.dynamics.contract.loading import load
 
@@ -222,7 +222,8 @@ def compare_backends(source, backends=("ga", "pinocchio"), states=20, seed=0, to
     meta.update(cond=cond, note=note)
     rows = []
     frames = common_frames(dyns)
-    whole_body = tuple((term, cap, solve, fn) for term, _, cap, solve, fn in frame_terms(frames) + contact_terms(frames))
+    whole_body = tuple((term, cap, solve, fn) for term, _, cap, solve, fn in frame_terms(frames)
+                       + contact_terms(frames, contact_frame(dyns, frames)))
     for term, cap, solve, fn in TERMS + whole_body:
         t = tol * cond[1] if solve else tol
         if solve and bad.any():

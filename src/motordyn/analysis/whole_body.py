@@ -19,8 +19,9 @@ import numpy as np
 
 from motordyn.dynamics.contract.contacts import Contact, RedundantContactsError
 from motordyn.dynamics.contract.frames import REFERENCES
+from motordyn.model.robot_model import RobotModel
 
-__all__ = ["frame_terms", "contact_terms", "common_frames", "sampled", "SAMPLED", "CONTACT_TERMS", "Skip"]
+__all__ = ["frame_terms", "contact_terms", "contact_frame", "common_frames", "sampled", "SAMPLED", "CONTACT_TERMS", "Skip"]
 
 #: how many frames the Jacobian, velocity, acceleration and Jacobian-rate rows sample
 SAMPLED = 6
@@ -42,6 +43,39 @@ def common_frames(dyns):
     if not named or not dyns[0].provides("frames"):
         return ()
     return tuple(f for f in dyns[0].frame_names if all(f in n for n in named))
+
+
+def contact_frame(dyns, frames):
+    """The frame the contact rows put their contact on: the last of ``frames`` on the deepest body.
+
+    A tool or a foot: of the frames every backend names, those fixed to the body with the most
+    ancestors, the last of them in the list.  Depth is read from the first of ``dyns`` loaded by
+    motordyn's own reader (its ``model`` a :class:`~motordyn.model.robot_model.RobotModel`);
+    without one, the last of ``frames``.
+
+    Parameters
+    ----------
+    dyns : sequence of Dynamics
+    frames : sequence of str
+        Frame names every compared backend has (:func:`common_frames`).
+
+    Returns
+    -------
+    str or None
+        ``None`` if ``frames`` is empty.
+    """
+    if not frames:
+        return None
+    model = next((d.model for d in dyns if isinstance(d.model, RobotModel)), None)
+    if model is None:
+        return frames[-1]
+    table = model.frame_table
+    depth = np.where(table.body >= 0, model.ancestors.sum(axis=0)[table.body], 0)   # bodies from the root
+    index = {nm: k for k, nm in enumerate(table.names)}
+    known = [f for f in frames if f in index]
+    if not known:
+        return frames[-1]
+    return max(reversed(known), key=lambda f: depth[index[f]])   # the last of the deepest
 
 
 def sampled(frames, k=SAMPLED):
@@ -123,14 +157,17 @@ class Skip(Exception):
 CONTACT_TERMS = ("contact q̈ (3d)", "contact forces λ (3d)", "impulse v⁺ (3d, e = 0.5)", "impulses Λ (3d, e = 0.5)")
 
 
-def contact_terms(frames):
-    """The contact rows: one 3d contact at the last of ``frames`` (the end of the frame list: a
-    tool or a foot), by ``contact_dynamics`` and ``impulse_dynamics`` (restitution 0.5).
+def contact_terms(frames, at=None):
+    """The contact rows: one 3d contact at frame ``at`` (by default the last of ``frames``;
+    :func:`contact_frame` picks a tool or a foot), by ``contact_dynamics`` and
+    ``impulse_dynamics`` (restitution 0.5).
 
     Parameters
     ----------
     frames : sequence of str
         Frame names every compared backend has (:func:`common_frames`); no rows if empty.
+    at : str, optional
+        The contact's frame, one of ``frames``.
 
     Returns
     -------
@@ -141,21 +178,24 @@ def contact_terms(frames):
     """
     if not frames:
         return ()
-    contact = [Contact(frames[-1], "3d")]
+    at = frames[-1] if at is None else at
+    contact = [Contact(at, "3d")]
 
     def guarded(f):
         def run(d, q, v, a, t):
             try:
                 return f(d, q, v, a, t)
             except RedundantContactsError as e:
-                raise Skip(str(e)) from e
+                n = "" if e.bad is None else f" at {int(np.sum(e.bad))} of {len(e.bad)} states"
+                raise Skip(f"a 3d contact at {at!r} constrains dependent directions{n} "
+                           f"(J M⁻¹ Jᵀ singular; {d.nv} dof)") from e
         return run
 
-    at = f" at {frames[-1]!r}"
+    where = f" at {at!r}"
     forward = guarded(lambda d, q, v, a, t: d.contact_dynamics(q, v, t, contact))
     impulse = guarded(lambda d, q, v, a, t: d.impulse_dynamics(q, v, contact, 0.5))
-    return tuple(zip(CONTACT_TERMS, ("constraintDynamics" + at, "constraintDynamics: lambda_c" + at,
-                                     "impulseDynamics" + at, "impulseDynamics: impulse_c" + at),
+    return tuple(zip(CONTACT_TERMS, ("constraintDynamics" + where, "constraintDynamics: lambda_c" + where,
+                                     "impulseDynamics" + where, "impulseDynamics: impulse_c" + where),
                      ("contacts",) * 4, (True,) * 4,
                      (lambda *x: forward(*x)[0], lambda *x: forward(*x)[1],
                       lambda *x: impulse(*x)[0], lambda *x: impulse(*x)[1])))
