@@ -16,11 +16,12 @@ from motordyn import algebra
 from motordyn.dynamics.contract.base import Dynamics, SingularMassMatrixError
 from motordyn.dynamics.contract.contacts import Contact, RedundantContactsError
 from motordyn.dynamics.contract.loading import load
+from motordyn.model.notices import ModelWarning
 from motordyn.model.robots import BUNDLED, resolve, robots
 from motordyn.model.urdf import RobotModel, URDFError, read_urdf
 
 __all__ = ["algebra", "consistency", "Dynamics", "SingularMassMatrixError", "Contact", "RedundantContactsError",
-           "BUNDLED", "load", "resolve", "robots", "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
+           "ModelWarning", "BUNDLED", "load", "resolve", "robots", "RobotModel", "URDFError", "read_urdf", "ARTICLE"]
 __version__ = "0.1.0"
 #: the title of the article motordyn implements, by which the documentation cites it
 ARTICLE = "Newton–Euler modeling and Hamiltonians for robot control in the geometric algebra"

@@ -18,7 +18,7 @@ __all__ = ["MODULES", "public_objects", "missing_docstrings", "render"]
 MODULES = ("motordyn",
            "motordyn.algebra", "motordyn.algebra.screws",
            "motordyn.model.joints", "motordyn.model.robot_model", "motordyn.model.configuration",
-           "motordyn.model.joint_order", "motordyn.model.frames",
+           "motordyn.model.joint_order", "motordyn.model.frames", "motordyn.model.notices",
            "motordyn.model.urdf", "motordyn.model.builder", "motordyn.model.robots", "motordyn.model.random_urdf",
            "motordyn.dynamics", "motordyn.dynamics.contract.registry", "motordyn.dynamics.contract.batch",
            "motordyn.dynamics.contract.solve", "motordyn.dynamics.contract.inputs",

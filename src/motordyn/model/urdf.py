@@ -14,7 +14,6 @@ Numbers are read as urdfdom reads them (ASCII decimal, optional exponent).
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +22,7 @@ from motordyn import algebra as ga
 from motordyn.model._urdf_xml import URDFError, _parse, _Reader, rpy_matrix
 from motordyn.model.frames import from_links
 from motordyn.model.joints import JOINT_TYPES, Floating, Mimic
+from motordyn.model.notices import warn_model
 from motordyn.model.robot_model import RobotModel
 
 __all__ = ["URDFError", "RobotModel", "read_urdf", "rpy_matrix", "INERTIA_TOLERANCE"]
@@ -99,8 +99,8 @@ def read_urdf(path, *, mimic="couple", gravity=(0.0, 0.0, -STANDARD_GRAVITY), fl
         rd.fail(f"joint '{mimics[0]['name']}'", "mimic joints refused (mimic='error'): "
                 + ", ".join(j["name"] for j in mimics))
     if mimics and mimic == "independent":
-        warnings.warn(f"{path}: mimic joints loaded as independent joints: "
-                      + ", ".join(f"joint '{j['name']}'" for j in mimics), stacklevel=2)
+        warn_model(f"{path}: mimic joints loaded as independent joints: "
+                      + ", ".join(f"joint '{j['name']}'" for j in mimics))
         for j in mimics:
             j["mimic"] = None
     if mimic == "couple":
@@ -133,8 +133,8 @@ def _joint(rd, el, links, child_of, names):
     child_of[ends[1]] = name
     axis = rd.axis(el, where) if kind in ("revolute", "continuous", "prismatic", "planar") else None
     if kind == "planar" and abs(abs(axis[2]) - 1.0) > 1e-12:
-        warnings.warn(f"{rd.path}: {where}: planar axis {axis.tolist()} is not z; the plane is the "
-                      "joint frame's xy-plane, as Pinocchio and urdfdom take it", stacklevel=4)
+        warn_model(f"{rd.path}: {where}: planar axis {axis.tolist()} is not z; the plane is the "
+                      "joint frame's xy-plane, as Pinocchio and urdfdom take it")
     lim = el.find("limit")
     lo, hi = np.nan, np.nan
     if lim is None and kind in ("revolute", "prismatic"):
@@ -185,8 +185,8 @@ def _resolve_mimic(rd, joints):
             return resolved[j["name"]]
         where = f"joint '{j['name']}'/mimic"
         if m.leader not in by:           # urdfdom does not check it; Pinocchio's mimic=True fails
-            warnings.warn(f"{rd.path}: {where}: leader joint '{m.leader}' does not exist; "
-                          f"joint '{j['name']}' loaded as an independent joint", stacklevel=5)
+            warn_model(f"{rd.path}: {where}: leader joint '{m.leader}' does not exist; "
+                          f"joint '{j['name']}' loaded as an independent joint")
             j["mimic"] = None
             return None
         L = by[m.leader]
@@ -309,13 +309,12 @@ def _check_inertias(rd, inertias, strict):
                 f"inertia is not positive semi-definite (eigenvalues {ev}; tolerance {tol:.2g} kg·m², "
                 f"{INERTIA_TOLERANCE:g} of the robot's largest principal moment); strict=False loads it")
     if bad:
-        warnings.warn(f"{rd.path}: inertias not positive semi-definite, loaded as given (strict=False): "
-                      + ", ".join(f"link '{b[0]}'" for b in bad), stacklevel=4)
+        warn_model(f"{rd.path}: inertias not positive semi-definite, loaded as given (strict=False): "
+                      + ", ".join(f"link '{b[0]}'" for b in bad))
     if tiny:
-        warnings.warn(f"{rd.path}: inertias with a negative eigenvalue within {tol:.2g} kg·m² "
+        warn_model(f"{rd.path}: inertias with a negative eigenvalue within {tol:.2g} kg·m² "
                       f"({INERTIA_TOLERANCE:g} of the robot's largest principal moment), loaded as given: "
-                      + ", ".join(f"link '{t}'" for t in tiny), stacklevel=4)
+                      + ", ".join(f"link '{t}'" for t in tiny))
     if triangle:
-        warnings.warn(f"{rd.path}: principal moments break the triangle inequality (not a physical "
-                      "rigid body), loaded as given: " + ", ".join(f"link '{t}'" for t in triangle),
-                      stacklevel=4)
+        warn_model(f"{rd.path}: principal moments break the triangle inequality (not a physical "
+                      "rigid body), loaded as given: " + ", ".join(f"link '{t}'" for t in triangle))

@@ -14,11 +14,11 @@ import re
 import shutil
 import tempfile
 import threading
-import warnings
 from pathlib import Path
 
 import numpy as np
 
+from motordyn.model.notices import warn_model
 from motordyn.model.robot_model import RobotModel
 from motordyn.model.robots import BUILT, resolve_with_flag
 from motordyn.model.urdf import URDFError, read_urdf
@@ -120,8 +120,8 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
             e = URDFError(str(e).replace(str(path), label))
         if strict or backend != "pinocchio":
             raise e from None
-        warnings.warn(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
-                      "mimic joints independent", stacklevel=2)
+        warn_model(f"{e}; loaded by Pinocchio alone (strict=False): joints in Pinocchio's order, "
+                      "mimic joints independent")
         model = None
     if model is not None and text:
         model = dataclasses.replace(model, source=label)   # URDF text: its label, not the temporary file
