@@ -185,6 +185,31 @@ def test_divergence_in_a_batch_keeps_the_other_runs(arm):
     assert np.all(np.isfinite(tr.q[:k, 1])) and np.all(np.isnan(tr.q[k:, 1]))
 
 
+def test_a_divergence_caused_by_the_step_says_so(arm):
+    """A stiff PD at dt = 50 ms diverges; at 5 ms it does not: the warning and the reason say to
+    use a smaller step, and name the step that worked."""
+    stiff = C.PDGravity(arm, R.Constant(QD), kp=2e3, kd=50.0)
+    with pytest.warns(SimulationDiverged, match=r"at dt = 0\.005 s it runs past t = 0\.2 s without diverging: "
+                                                r"the step dt = 0\.05 s is too large for these dynamics"):
+        tr = simulate(arm, stiff, QD - 0.2, t_final=3.0, dt=0.05, progress=False)
+    assert tr.status.tolist() == ["diverged"] and "use a smaller dt" in tr.reason[0]
+    ok = simulate(arm, stiff, QD - 0.2, t_final=3.0, dt=0.005, progress=False)   # what the hint claims
+    assert ok.status.tolist() == ["ok"]
+
+
+def test_a_divergence_of_the_closed_loop_is_not_blamed_on_the_step(arm):
+    with pytest.warns(SimulationDiverged, match=r"diverges at dt = 0\.0001 s \(t = [0-9.]+ s\) and 1e-05 s "
+                                                r"\(t = [0-9.]+ s\) too: the closed loop itself diverges"):
+        tr = simulate(arm, positive_feedback(arm), QD + 0.05, t_final=5.0, progress=False)
+    assert "smaller dt" not in tr.message
+
+
+def test_diagnose_false_runs_nothing_again(arm):
+    with pytest.warns(SimulationDiverged) as caught:
+        tr = simulate(arm, positive_feedback(arm), QD + 0.05, t_final=5.0, progress=False, diagnose=False)
+    assert "step" not in str(caught[0].message) and tr.reason[0].startswith("diverged at t = ")
+
+
 def test_stable_run_does_not_warn(arm):
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -209,6 +209,7 @@ class Runs:
         self.reasons = [[] for _ in range(B)]
         self.slow_steps = np.zeros(B, dtype=int)
         self.slow_first = np.full(B, np.nan)
+        self.hints = []                       # why runs diverged (motordyn.control._diagnose)
 
     def stand_in(self, q, x):
         """``(q, x)`` with the rows stopped by a singular M replaced by the first running row.
@@ -257,7 +258,8 @@ class Runs:
                     + (" ..." if len(idx) > 5 else ""))
         singular = np.flatnonzero(self.status == "singular")
         detail = f" (run {singular[0]}: {self.reasons[singular[0]][0]})" if len(singular) else ""
-        return "; ".join(parts) + "; returned up to that point" + detail
+        hints = "".join(f". {h[0].upper()}{h[1:]}" for h in self.hints)
+        return "; ".join(parts) + "; returned up to that point" + detail + hints
 
     def slow_message(self):
         """The warning on the unconverged implicit steps."""

@@ -30,6 +30,7 @@ from numba import njit
 from motordyn.control import controllers as ctl
 from motordyn.control import disturbances as dist
 from motordyn.control import simulate as sim
+from motordyn.control._diagnose import step_hints
 from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars
 from motordyn.control.references import Constant
@@ -193,12 +194,12 @@ def _arg(x):
 def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
              integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
              saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
-             progress=None, energies=True):
+             progress=None, energies=True, diagnose=True):
     """:func:`motordyn.control.simulate.simulate`, by the compiled rollout where it applies.
 
     Parameters
     ----------
-    plant, controller, q0, v0, t_final, dt, control_dt, integrator, coords, disturbance, noise_std, saturation, seed, max_velocity, record_every, record_dt, progress
+    plant, controller, q0, v0, t_final, dt, control_dt, integrator, coords, disturbance, noise_std, saturation, seed, max_velocity, record_every, record_dt, progress, diagnose
         As :func:`motordyn.control.simulate.simulate`.
     energies : bool, optional
         Compute ``H`` and ``H_local`` at every recorded state (default); ``False`` leaves
@@ -215,7 +216,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     args = dict(t_final=t_final, dt=dt, control_dt=control_dt, integrator=integrator, coords=coords,
                 disturbance=disturbance, noise_std=noise_std, saturation=saturation, seed=seed,
                 max_velocity=max_velocity, record_every=record_every, record_dt=record_dt,
-                progress=progress)
+                progress=progress, diagnose=diagnose)
     python = lambda: sim.simulate(plant, controller, q0, v0, **args)      # noqa: E731
     if _FAILED or unsupported(plant, controller, integrator=integrator, coords=coords, control_dt=control_dt,
                               dt=dt, disturbance=disturbance, record_every=record_every, record_dt=record_dt):
@@ -224,6 +225,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         return python()                                 # its refusal
     (q, v), _ = plant.batch.validate(q0=q0, v0=np.zeros(plant.nv) if v0 is None else v0)
     q, v = _arg(q), _arg(v)
+    q_init, v_init = q.copy(), v.copy()
     B, n = q.shape
     sat, noise = check_saturation(saturation, n), check_noise(noise_std)
     check_scalars(max_velocity, seed)
@@ -266,6 +268,9 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             x[stop[b] + 1:T, b] = np.nan
     rec.index = list(range(T))
     rec.R[:T] = qd
+    if diagnose and (runs.status == "diverged").any():
+        opts = {k: x for k, x in args.items() if k not in ("t_final", "dt", "record_every", "record_dt", "progress", "diagnose")}
+        step_hints(sim.simulate, plant, controller, q_init, v_init, runs, dt, t_final, opts)
     traj = sim._finish(plant, rec, True, runs, max_velocity, bool(energies))
     if traj.diverged.any():
         warnings.warn(runs.stop_message(max_velocity), sim.SimulationDiverged, stacklevel=2)

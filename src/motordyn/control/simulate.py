@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars, multiple, record_every_steps, torques
+from motordyn.control._diagnose import step_hints
 from motordyn.control._stepper import Runs, Stepper, advance, finite_rows
 
 __all__ = ["Trajectory", "simulate", "SimulationDiverged", "SymplecticNotConverged",
@@ -165,7 +166,7 @@ def record_bytes(samples, B, n, nq=None):
 def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
              integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
              saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
-             progress=None):
+             progress=None, diagnose=True):
     """Simulate ``plant`` under ``controller`` from ``(q0, v0)``.
 
     Parameters
@@ -215,6 +216,10 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         ValueError before anything runs.
     progress : bool, optional
         Show a tqdm bar (default: on a terminal, for runs of 2000 steps or more).
+    diagnose : bool, optional
+        Where runs diverge, run the first five of them again at ``dt / 10`` to tell whether the
+        step is the cause, and say so in the warning and the runs' ``reason``
+        (:mod:`motordyn.control._diagnose`; at most twice the time they diverged at).
 
     Returns
     -------
@@ -230,6 +235,7 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     if not (np.isfinite(t_final) and t_final > 0 and np.isfinite(dt) and 0 < dt <= t_final):
         raise ValueError(f"t_final, dt: expected 0 < dt <= t_final, got {t_final}, {dt}")
     (q, v), _ = plant.batch.validate(q0=q0, v0=np.zeros(plant.nv) if v0 is None else v0)
+    q_init, v_init = q.copy(), v.copy()
     q, v = np.array(q), np.array(v)
     B, n, nq = q.shape[0], plant.nv, plant.nq
     actuated = plant.actuated
@@ -279,6 +285,10 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             keep = live[:, None]             # stopped runs stay frozen at their last finite state
             qn, xn, vn = np.where(keep, qn, q), np.where(keep, xn, x), np.where(keep, vn, v)
         q, x, v = qn, xn, vn
+    if diagnose and (runs.status == "diverged").any():
+        step_hints(simulate, plant, controller, q_init, v_init, runs, dt, t_final, dict(
+            control_dt=control_dt, integrator=integrator, coords=coords, disturbance=disturbance,
+            noise_std=noise_std, saturation=saturation, seed=seed, max_velocity=max_velocity))
     traj = _finish(plant, rec, coords == "canonical", runs, max_velocity)
     if traj.diverged.any():
         warnings.warn(runs.stop_message(max_velocity), SimulationDiverged, stacklevel=2)
