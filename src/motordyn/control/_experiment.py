@@ -136,7 +136,8 @@ class Experiment:
 
     def run(self, *, reference=None, disturbance=_UNSET, mass_scale=1.0, noise=0.0,
             saturation=_UNSET, t_final=None, dt=None, integrator=None, coords=None,
-            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False, energies=True):
+            q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False, energies=True,
+            diagnose=True):
         """Simulate the experiment, with any of its settings overridden.
 
         Parameters
@@ -177,6 +178,9 @@ class Experiment:
         energies : bool, optional
             With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN (read-only) and
             saves their pass over every recorded state.  Default True.
+        diagnose : bool, optional
+            Tell whether a diverged run's step is the cause (see
+            :func:`motordyn.control.simulate.simulate`).  Default True.
 
         Returns
         -------
@@ -205,7 +209,7 @@ class Experiment:
                         integrator=self.integrator if integrator is None else integrator,
                         coords=self.coords if coords is None else coords,
                         disturbance=dist, noise_std=nz, saturation=sat, seed=seed,
-                        record_dt=record_dt, progress=progress)
+                        record_dt=record_dt, progress=progress, diagnose=diagnose)
 
     def with_settings(self, **changes):
         """A copy with some fields replaced (e.g. ``gains``, ``t_final``)."""

@@ -160,7 +160,7 @@ def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, s
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")                          # divergence is counted in run_cell
         return exp.run(q0=q0, v0=np.zeros_like(q0), t_final=t_final, dt=dt, seed=seed,
-                       progress=False, disturbance="matched" if scenario == "matched" else "none",
+                       progress=False, diagnose=False, disturbance="matched" if scenario == "matched" else "none",
                        mass_scale=float(scenario[5:]) if scenario.startswith("mass_") else 1.0,
                        noise=NOISE_STD if scenario == "noise" else 0.0,
                        saturation=sat if scenario == "saturation" else None, compiled=compiled,
