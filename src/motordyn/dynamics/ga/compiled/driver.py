@@ -385,7 +385,8 @@ class FastGADynamics(GADynamics):
         B, m = len(q), int(rows[:, 1].sum())
         qdd, lam, diag = np.empty((B, self.nv)), np.empty((B, m)), np.empty((B, 4))
         bacc = np.zeros((B, m)) if b is None else b
-        if not self._run("contact_dynamics", q, (v, tau, bacc, rows), (qdd, lam, diag)):
+        M, h = self._mass(q), self._rnea(q, v, np.zeros_like(v))     # the batch kernels: M and h = τ(q, v, 0)
+        if not self._run("contact_dynamics", q, (v, tau, bacc, rows, M, h), (qdd, lam, diag)):
             return GADynamics._contact_dynamics(self, q, v, tau, contacts, ks, b)
         self._check(q, diag[:, :2])
         if refused_any(diag[:, 2:]):                 # redundant contacts: the reference names them

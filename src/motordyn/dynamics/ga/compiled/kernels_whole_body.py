@@ -33,11 +33,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from motordyn.dynamics.ga.compiled.kernels import add_col, body_kinematics, columns, composite, mass_from, ne_state
-from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, MOTOR, SLIDE, TURN, apply_N, cholesky_factor,
-                                                           cholesky_subst, compiled, copy_into, dot6, gp, group_motor,
+from motordyn.dynamics.ga.compiled.kernels import body_kinematics, columns, composite
+from motordyn.dynamics.ga.compiled.kernels_algebra import (JIT, MOTOR, SLIDE, TURN, add_into, apply_N, bracket,
+                                                           cholesky_factor,
+                                                           cholesky_subst, compiled, copy_into, gp, group_motor,
                                                            line_motor, moved_line, rotation_translation, upper_solve,
-                                                           upper_t_solve, zero, zero2)
+                                                           upper_t_solve, zero2)
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 
 #: the references of a frame's rows
@@ -242,43 +243,71 @@ def tree_t_solve(U, lam, x):
 
 
 @njit(**JIT)
-def contact_dynamics1(q, Em, v, tau, bacc, rows, rb, tree, qdd, lam, diag):
-    """``(q̈, λ)`` of the contacts ``rows`` (``row[1]`` its size, 3 or 6); ``diag``: the Cholesky
-    diagonal ranges ``(lo, hi)`` of ``M`` and of ``S``.  A refused ``M`` or ``S`` leaves ``q̈, λ``.
-    ``tree``: :func:`dof_parents` (``M`` factored on its pattern), or ``[-2]`` (dense)."""
-    D, L, h, Io = body_kinematics(q, Em, rb)
-    nv, nm = qdd.shape[0], lam.shape[0]
-    s, sd, _, f = ne_state(L, h, Io, columns(v, rb), np.zeros(L.shape[0]), -rb.Gr, rb)    # Eqs. 44-48
-    rhs = np.empty(nv)
-    zero(rhs)
-    for c in range(L.shape[0]):
-        add_col(rhs, c, -dot6(f[rb.cbody[c]], L[c]), rb)        # -h (Eq. 51 at q̈ = 0)
-    for k in range(nv):
-        rhs[k] += tau[k]
-    M, U = np.empty((nv, nv)), np.empty((nv, nv))
-    mass_from(L, h, Io, rb, M)
+def contact_dynamics1(q, Em, v, tau, bacc, rows, rb, tree, M, h, qdd, lam, diag):
+    """``(q̈, λ)`` of the contacts ``rows`` (``row[1]`` its size, 3 or 6), given ``M`` and
+    ``h = τ(q, v, 0)`` (the batch kernels' own); ``diag``: the Cholesky diagonal ranges ``(lo, hi)``
+    of ``M`` and of ``S``.  A refused ``M`` or ``S`` leaves ``q̈, λ``.  ``tree``: :func:`dof_parents`
+    (``M`` factored on its pattern), or ``[-2]`` (dense).  The kinematics run on the contacts'
+    chains only: motors and lines (Eqs. 7, 17), twists ``s_i = s_λ + Σ_c v_c L_c`` and rates at
+    ``q̈ = 0`` without gravity, ``ṡ_i = ṡ_λ + [s_i, Σ_c v_c L_c]`` (Eq. 48)."""
+    nv, nm, nb = qdd.shape[0], lam.shape[0], rb.parent.shape[0]
+    U = np.empty((nv, nv))
     sparse = tree[0] != -2
     diag[0], diag[1] = tree_factor(M, tree, U) if sparse else cholesky_factor(M, U)
     diag[2], diag[3] = 0.0, 1.0
     if not diag[0] > 0.0:
         return
-    J, gam, a = np.zeros((nm, nv)), np.empty(nm), np.empty(6)
-    X, R, p = np.empty(8), np.empty((3, 3)), np.empty(3)
+    need = np.zeros(nb, dtype=np.bool_)                         # the contacts' bodies and their ancestors
+    for k in range(rows.shape[0]):
+        i = int(rows[k, 0])
+        while i >= 0 and not need[i]:
+            need[i], i = True, rb.parent[i]
+    vc = columns(v, rb)
+    L, D, s, sd = np.empty((rb.cbody.shape[0], 6)), np.empty((nb, 8)), np.empty((nb, 6)), np.empty((nb, 6))
+    E, T, Qm, X, R, p, u, br = np.empty(8), np.empty(8), np.empty(8), np.empty(8), np.empty((3, 3)), \
+        np.empty(3), np.empty(6), np.empty(6)
+    for i in range(nb):
+        if not need[i]:
+            continue
+        kind, pa = rb.kind[i], rb.parent[i]                     # as frame_jacobian1, inline
+        if kind == MOTOR:
+            copy_into(E, Em[rb.motor[i]])
+        elif kind == TURN or kind == SLIDE:
+            line_motor(kind, rb.jmu[i] * q[rb.jq[i]] + rb.joff[i], rb.screws[rb.cstart[i]], E)     # Eq. 9
+        else:
+            group_motor(kind, q, rb.jq[i], rb.frames[i], T, Qm, E)
+        if pa < 0:
+            copy_into(D[i], E)
+        else:
+            gp(D[pa], E, D[i])
+        rotation_translation(D[i], R, p)
+        for m in range(6):
+            s[i, m] = s[pa, m] if pa >= 0 else 0.0
+            sd[i, m] = sd[pa, m] if pa >= 0 else 0.0
+            u[m] = 0.0
+        for c in range(rb.cstart[i], rb.cstart[i + 1]):
+            moved_line(R, p, rb.screws[c], L[c])
+            for m in range(6):
+                u[m] += vc[c] * L[c, m]
+        add_into(s[i], u)
+        bracket(s[i], u, br)                                    # Σ_c v_c L̇_c = [s_i, Σ_c v_c L_c]
+        add_into(sd[i], br)
+    J, gam = np.zeros((nm, nv)), np.empty(nm)
     r = 0
     for k in range(rows.shape[0]):
         n = int(rows[k, 1])
         b = frame_axes(D, rows[k], X, R, p)
         if b >= 0:
             frame_rows(L, rb, b, R, p, LOCAL_WORLD_ALIGNED, J, r, n)
-            for m in range(6):
-                a[m] = sd[b, m] + rb.Gr[m]                      # ṡ_b without gravity
-            contact_drift(s[b], a, p, n == 6, gam, r)
+            contact_drift(s[b], sd[b], p, n == 6, gam, r)
         else:
             for m in range(n):
                 gam[r + m] = 0.0
         r += n
     # with M = U Uᵀ: Z = U⁻¹ Jᵀ, S = J M⁻¹ Jᵀ = Zᵀ Z, z = U⁻¹ (τ - h), q̈ = U⁻ᵀ (z + Z λ)
-    Z, z = np.empty((nm, nv)), np.empty(nv)
+    rhs, Z, z = np.empty(nv), np.empty((nm, nv)), np.empty(nv)
+    for j in range(nv):
+        rhs[j] = tau[j] - h[j]
     if sparse:
         tree_solve(U, tree, rhs, z)
         for i in range(nm):
@@ -326,11 +355,11 @@ def _drivers():
         for b in prange(Q.shape[0]):
             centroidal_map1(Q[b], Em[b], rb, Ag[b])
 
-    def contact_dynamics(Q, Em, V, Tau, Bacc, rows, pk, qdd, lam, diag):
+    def contact_dynamics(Q, Em, V, Tau, Bacc, rows, Ms, Hs, pk, qdd, lam, diag):
         rb = robot(pk)
         tree = dof_parents(rb)
         for b in prange(Q.shape[0]):
-            contact_dynamics1(Q[b], Em[b], V[b], Tau[b], Bacc[b], rows, rb, tree, qdd[b], lam[b], diag[b])
+            contact_dynamics1(Q[b], Em[b], V[b], Tau[b], Bacc[b], rows, rb, tree, Ms[b], Hs[b], qdd[b], lam[b], diag[b])
 
     return compiled(dict(frame_jacobian=frame_jacobian, centroidal_map=centroidal_map,
                          contact_dynamics=contact_dynamics), __name__)
