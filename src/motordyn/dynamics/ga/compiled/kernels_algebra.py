@@ -399,24 +399,8 @@ def cholesky_factor(M, Lc):
 
 
 @njit(inline="always", **JIT)
-def cholesky_subst(Lc, b, x):
-    """``x = (U Uᵀ)⁻¹ b`` (``U = Lc`` from :func:`cholesky_factor`) by back and forward substitution."""
-    n = Lc.shape[0]
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for k in range(i + 1, n):
-            acc -= Lc[i, k] * x[k]
-        x[i] = acc / Lc[i, i]
-    for i in range(n):
-        acc = x[i]
-        for k in range(i):
-            acc -= Lc[k, i] * x[k]
-        x[i] = acc / Lc[i, i]
-
-
-@njit(inline="always", **JIT)
 def upper_solve(Lc, b, x):
-    """``x = U⁻¹ b`` by back substitution (``U = Lc`` upper triangular): :func:`cholesky_subst`'s first half."""
+    """``x = U⁻¹ b`` by back substitution (``U = Lc`` upper triangular)."""
     n = Lc.shape[0]
     for i in range(n - 1, -1, -1):
         acc = b[i]
@@ -427,12 +411,20 @@ def upper_solve(Lc, b, x):
 
 @njit(inline="always", **JIT)
 def upper_t_solve(Lc, x):
-    """``x ← U⁻ᵀ x`` in place by forward substitution: :func:`cholesky_subst`'s second half."""
+    """``x ← U⁻ᵀ x`` in place by forward substitution."""
     for i in range(Lc.shape[0]):
         acc = x[i]
         for k in range(i):
             acc -= Lc[k, i] * x[k]
         x[i] = acc / Lc[i, i]
+
+
+@njit(inline="always", **JIT)
+def cholesky_subst(Lc, b, x):
+    """``x = (U Uᵀ)⁻¹ b`` (``U = Lc`` from :func:`cholesky_factor`): :func:`upper_solve`, then
+    :func:`upper_t_solve`."""
+    upper_solve(Lc, b, x)
+    upper_t_solve(Lc, x)
 
 
 @njit(inline="always", **JIT)
