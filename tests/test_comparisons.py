@@ -25,6 +25,11 @@ def test_script_quick(script, quick_figure):
     for s in out["backends"].values():
         assert np.isfinite(s["final_error"]) and np.isfinite(s["chattering"])
     assert 0 <= out["max_abs_diff_q"] < 1e-3           # the backends agree over 1 s
+    ulp = out["max_abs_diff_q_ulp"]                     # the law's own amplification of rounding
+    if name == "ismc_4dof":                             # |s|^½ sign(s) at s = ±1 ulp: ~1e-8
+        assert ulp > 1e-9 and out["max_abs_diff_q"] < 1e3 * ulp, (ulp, out["max_abs_diff_q"])
+    if name in ("pd_2dof", "ismc_tracking_4dof"):       # rounding stays rounding
+        assert ulp < 1e-12 and out["max_abs_diff_q"] < 1e-12, (ulp, out["max_abs_diff_q"])
     assert out["assumptions"]
     assert printed.count("final_error") == 2 and "chattering" in printed
 

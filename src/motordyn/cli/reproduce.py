@@ -126,7 +126,11 @@ def _index(out, quick):
                 lines.append(f"| {backend} | " + " | ".join(
                     _num(m[k]) for k in ("final_error", "rms_error", "chattering", "max_abs_u")) + " |")
             lines += ["", f"Largest GA − Pinocchio difference of q over the run: "
-                          f"{_num(data['max_abs_diff_q'])} rad, over t_final = {data['t_final']:g} s.", ""]
+                          f"{_num(data['max_abs_diff_q'])} rad, over t_final = {data['t_final']:g} s. "
+                          f"The GA against itself, from q0 moved by one ulp: {_num(data['max_abs_diff_q_ulp'])} rad"
+                          + (" (this closed loop amplifies rounding, so the gap between the backends is that "
+                             "amplification, not a disagreement of their dynamics)."
+                             if data["max_abs_diff_q_ulp"] > 1e-9 else "."), ""]
     lines += _observer_section(out)
     if (out / "mujoco-fidelity.md").exists():
         lines += ["## MuJoCo's reading of the URDFs", "",
