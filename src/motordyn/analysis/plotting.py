@@ -84,14 +84,15 @@ def report(out_dir, name, exps, trajs):
         ``|GA - Pinocchio|`` of ``q`` (``max_abs_diff_q``, rad) and of ``τ``
         (``max_abs_diff_tau``, N·m) over the run, ``assumptions``, and the law's own sensitivity
         to rounding, ``max_abs_diff_q_ulp``: the largest ``|q|`` difference between the GA run
-        and the GA run again from ``q0`` moved up by one ulp (``np.nextafter``).  Where that is
+        and the GA run again from ``q0`` moved up by one ulp of ``max(|q0|, 1 rad)``.  Where that is
         far above rounding, the closed loop amplifies rounding (a switching term such as
         ``sign(s)`` or ``|s|^½ sign(s)`` at ``s = 0``), and a GA - Pinocchio gap of its order is
         that amplification, not a disagreement of the dynamics.
     """
     ga, pin = trajs["ga"], trajs["pinocchio"]
     k = min(len(ga.t), len(pin.t))
-    q0 = np.nextafter(np.asarray(exps["ga"].q0, dtype=float), np.inf)
+    q0 = np.asarray(exps["ga"].q0, dtype=float)
+    q0 = q0 + np.spacing(np.maximum(np.abs(q0), 1.0))                  # one ulp of max(|q0|, 1 rad)
     again = exps["ga"].run(t_final=float(ga.t[-1]), q0=q0, seed=0, progress=False)
     j = min(len(ga.t), len(again.t))
     out = {"name": name, "article": exps["ga"].article, "t_final": float(ga.t[k - 1]),
@@ -103,7 +104,7 @@ def report(out_dir, name, exps, trajs):
     for b, s in out["backends"].items():
         print(f"{name:19s} {b:9s} final_error = {s['final_error']:.3e} rad   chattering = "
               f"{s['chattering']:.3e} N·m/s   (t_final = {out['t_final']:g} s)")
-    print(f"{name:19s} max |q_GA - q_Pinocchio| = {out['max_abs_diff_q']:.3e} rad; GA from q0 one ulp up: "
+    print(f"{name:19s} max |q_GA - q_Pinocchio| = {out['max_abs_diff_q']:.3e} rad; GA from q0 moved by one ulp: "
           f"{out['max_abs_diff_q_ulp']:.3e} rad")
     path = Path(out_dir) / f"{name}.json"
     path.write_text(json.dumps(metrics.to_json_safe(out), indent=2, allow_nan=False) + "\n")

@@ -127,7 +127,7 @@ def _index(out, quick):
                     _num(m[k]) for k in ("final_error", "rms_error", "chattering", "max_abs_u")) + " |")
             lines += ["", f"Largest GA − Pinocchio difference of q over the run: "
                           f"{_num(data['max_abs_diff_q'])} rad, over t_final = {data['t_final']:g} s. "
-                          f"The GA against itself, from q0 moved by one ulp: {_num(data['max_abs_diff_q_ulp'])} rad"
+                          f"The GA against itself, from q0 moved by one ulp of max(|q0|, 1 rad): {_num(data['max_abs_diff_q_ulp'])} rad"
                           + (" (this closed loop amplifies rounding, so the gap between the backends is that "
                              "amplification, not a disagreement of their dynamics)."
                              if data["max_abs_diff_q_ulp"] > 1e-9 else "."), ""]
