@@ -34,7 +34,7 @@ import pinocchio as pin  # noqa: E402
 
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
 import motordyn  # noqa: E402
-from motordyn.bench._measure import _Robot, _robot_specs, _states  # noqa: E402
+from motordyn.app.bench._measure import _Robot, _robot_specs, _states  # noqa: E402
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
 from motordyn.dynamics.ga.compiled.driver import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402

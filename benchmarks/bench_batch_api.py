@@ -8,7 +8,7 @@ row alternate, so a change of load hits both sides of a ratio alike):
 
 - ``τ``: ``motordyn.load(robot).inverse_dynamics`` against ``pin.rneaInParallel(threads,
   pin.ModelPool, q, v, a, τ_out)`` (batches column-major, nq × B; the pool and the arrays are
-  :class:`motordyn.bench._batch_api.PinBatch`, the anchor of ``motordyn bench``) at the same thread count,
+  :class:`motordyn.app.bench._batch_api.PinBatch`, the anchor of ``motordyn bench``) at the same thread count,
   1 and 2 threads (``numba.set_num_threads``), and against the ``pin.rnea`` Python loop;
 - forward dynamics: ``forward_dynamics`` against ``pin.abaInParallel`` likewise;
 - ``M`` and the Coriolis matrix: Pinocchio has no batch function; the anchor is the
@@ -44,7 +44,7 @@ import numba
 import pinocchio as pin
 
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
-from motordyn.bench._batch_api import PinBatch, has_batch_api
+from motordyn.app.bench._batch_api import PinBatch, has_batch_api
 
 B = 10_000
 

@@ -21,7 +21,7 @@ except ImportError:                       # running from a checkout without inst
 
 import os
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
-from motordyn import bench  # noqa: E402
+from motordyn.app import bench  # noqa: E402
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", default=str(ROOT / "docs" / "bench"),

@@ -3,7 +3,7 @@
     PYTHONPATH=src python benchmarks/bench_rollout.py [--seeds 50] [--t-final 5]
         [--robot spherical_4dof_regularized] [--controller MomentumPD] [--scenario nominal]
 
-Times :func:`motordyn.sweep.run_cell` both ways (the compiled one after a warm-up call, so
+Times :func:`motordyn.app.sweep.run_cell` both ways (the compiled one after a warm-up call, so
 compilation or the cache load is not counted), prints the load average, the two wall times,
 their ratio, and the largest relative difference of the cells' metrics.
 """
@@ -16,7 +16,7 @@ import os
 import time
 
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
-from motordyn import sweep
+from motordyn.app import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--seeds", type=int, default=50)

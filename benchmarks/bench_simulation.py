@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
-from motordyn.control import experiments
+from motordyn.app import presets as experiments
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--runs", type=int, default=100, help="batch size on the GA backend (default 100)")

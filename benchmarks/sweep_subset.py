@@ -11,7 +11,7 @@ import argparse
 
 import os
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")  # time the compiled kernels, not the numpy reference
-from motordyn import sweep
+from motordyn.app import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--robots", nargs="*", default=None, choices=sweep.ROBOTS)

@@ -11,7 +11,7 @@ The derivation behind the choice is in ``docs/paper-audit.md`` (row 91) and is a
 
 import numpy as np
 
-from motordyn.control import experiments
+from motordyn.app import presets as experiments
 
 if __name__ == "__main__":
     for printed in (False, True):

@@ -2,9 +2,9 @@
 
 The article: "Newton–Euler modeling and Hamiltonians for robot control in the geometric
 algebra" (``motordyn.ARTICLE``); its claims on robustness, chattering and matched
-perturbations (Sects. 7-8) are judged by ``motordyn.sweep.verdict``.
+perturbations (Sects. 7-8) are judged by ``motordyn.app.sweep.verdict``.
 
-Runs :func:`motordyn.sweep.run` (7 controllers x 2 robots x 6 scenarios, ``--seeds``
+Runs :func:`motordyn.app.sweep.run` (7 controllers x 2 robots x 6 scenarios, ``--seeds``
 seeded initial states per cell, one batched simulation per cell, cells in parallel) and
 writes ``benchmark_controllers.md`` (settings, table, verdict), ``.csv`` (every metric,
 median and 90th percentile) and ``.png`` (grouped bars, log scale) into ``--out``.
@@ -17,7 +17,7 @@ median and 90th percentile) and ``.png`` (grouped bars, log scale) into ``--out`
 its workers need motordyn installed, see ``docs/sweep.md``); ``--log`` appends each finished
 cell to a JSON-lines file and, on a re-run with the same file, skips the cells already there.
 
-Definitions (scenarios, gains, failure criterion, verdict rules): ``motordyn.sweep``.
+Definitions (scenarios, gains, failure criterion, verdict rules): ``motordyn.app.sweep``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from motordyn import sweep
+from motordyn.app import sweep
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--out", default="docs/results", help="output directory (default docs/results)")

@@ -143,7 +143,7 @@ def measures(hit, nominal):
 
 def plot(runs, out):
     """The figure: residual vs τ_ext, the onset, the tracking error, the nominal floor."""
-    from motordyn.analysis import plotting
+    from motordyn.app import plots as plotting
 
     from matplotlib.figure import Figure
 

@@ -11,7 +11,7 @@ the article's absolute angles θ1 = q1, θ2 = q1 + q2.
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "bangbang_2dof"
 

@@ -11,7 +11,7 @@ and the angular velocities x2 = dθ/dt; (b) the robot's motion in its y-z plane.
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "pd_2dof"
 

@@ -11,7 +11,7 @@ velocities x2 = dθ/dt, (c) sliding surfaces S = q̃ + p̃ (per joint), (d) robo
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "smc_2dof"
 

@@ -12,7 +12,7 @@ each control is the torque of its angle's joint.
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "bangbang_4dof"
 #: (article panel, angle name, joint index in q, article control name)

@@ -12,7 +12,7 @@ q - x_d, (e-h) angles φ1, φ2, θ1, θ2.  Joint angles q = (φ1, θ1, φ2, θ2)
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "ismc_4dof"
 JOINTS = ("φ1", "θ1", "φ2", "θ2")               # order of q

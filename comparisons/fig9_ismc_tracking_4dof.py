@@ -13,7 +13,7 @@ path and the reference path (the end mass placed at q_d(t)), (c) x, y, z errors,
 
 import numpy as np
 
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 NAME = "ismc_tracking_4dof"
 JOINTS = ("φ1", "θ1", "φ2", "θ2")               # order of q

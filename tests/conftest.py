@@ -14,9 +14,9 @@ os.environ.setdefault("MOTORDYN_COMPILE", "foreground")
 @pytest.fixture(scope="session")
 def quick_figure(tmp_path_factory):
     """``quick_figure(script) -> (out_dir, printed)``: the script run once by
-    :func:`motordyn.cli.reproduce.run_figure` with ``quick=True``, then reused
+    :func:`motordyn.app.reproduce.run_figure` with ``quick=True``, then reused
     (``test_comparisons`` checks the outputs, ``test_reproduce`` indexes them)."""
-    from motordyn.cli import reproduce
+    from motordyn.app import reproduce
 
     run_figure = reproduce.run_figure                # the real one, even where a test patches it
     cache = {}

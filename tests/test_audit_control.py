@@ -14,7 +14,7 @@ import motordyn
 from motordyn import algebra as ga
 from motordyn.control import controllers as ctl
 from motordyn.control import disturbances
-from motordyn.control import experiments
+from motordyn.app import presets as experiments
 from motordyn.control.references import Constant, Sinusoid
 
 from audit_support import close as _close

@@ -123,7 +123,8 @@ def test_a_cold_check_passes_on_the_reference_and_says_so(held):
 ROLLOUT = textwrap.dedent("""
     import json, warnings
     import numpy as np
-    from motordyn.control import experiments, rollout
+    from motordyn.app import presets as experiments
+    from motordyn.control import rollout
     exp = experiments.get("pd_2dof", backend="ga")
     q0 = exp.q0 + np.random.default_rng(0).uniform(-0.1, 0.1, (2, exp.n))
     kw = dict(q0=q0, v0=np.zeros_like(q0), t_final=0.01, dt=1e-3, seed=0, progress=False, energies=False)

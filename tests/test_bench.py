@@ -1,4 +1,4 @@
-"""Smoke tests of the benchmark (motordyn.bench): structure and sanity, never timings."""
+"""Smoke tests of the benchmark (motordyn.app.bench): structure and sanity, never timings."""
 
 import json
 import math
@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from motordyn import bench
+from motordyn.app import bench
 from motordyn import cli
-from motordyn.bench import _batch_api
-from motordyn.bench._measure import _Robot, _states
+from motordyn.app.bench import _batch_api
+from motordyn.app.bench._measure import _Robot, _states
 
 TINY = dict(robots=("planar_2dof", 3), batches=(1, 4), ops=("inverse_dynamics", "mass_matrix"),
             quick=True, repeat=1, min_time=0.0, memory=False, cold_compile=False)

@@ -6,11 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from motordyn import __version__, bench
+from motordyn import __version__
+from motordyn.app import bench
 from motordyn.cli import _checks as _cli_checks
 from motordyn import cli
 from motordyn.analysis import consistency
-from motordyn.cli import reproduce
+from motordyn.app import reproduce
 
 
 def run_cli(argv, capsys):

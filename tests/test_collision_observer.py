@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from motordyn.cli import reproduce  # noqa: E402
+from motordyn.app import reproduce  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The article-figure scripts (comparisons/fig*.py) run, and motordyn.analysis.plotting's kinematics is exact."""
+"""The article-figure scripts (comparisons/fig*.py) run, and motordyn.app.plots's kinematics is exact."""
 
 import json
 
@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("matplotlib")
 
 import motordyn  # noqa: E402
-from motordyn.analysis import plotting
-from motordyn.cli import reproduce  # noqa: E402
+from motordyn.app import plots as plotting
+from motordyn.app import reproduce  # noqa: E402
 
 SCRIPTS = {script: preset for script, preset, _ in reproduce.FIGURES}
 

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 import motordyn
-from motordyn.cli import apidoc
+from motordyn.app import apidoc
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -17,7 +17,7 @@ def test_every_public_function_has_a_numpydoc_docstring():
 
 def test_api_reference_is_current():
     assert (DOCS / "api.md").read_text() == apidoc.render(), \
-        "docs/api.md is stale: run `python -m motordyn.cli.apidoc > docs/api.md`"
+        "docs/api.md is stale: run `python -m motordyn.app.apidoc > docs/api.md`"
 
 
 def test_api_reference_lists_every_public_method_of_dynamics_with_its_signature():

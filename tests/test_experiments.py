@@ -9,7 +9,7 @@ import pytest
 from motordyn import cli
 from motordyn.control import controllers
 from motordyn.control import disturbances
-from motordyn.control import experiments as E
+from motordyn.app import presets as E
 from motordyn.control.references import Constant
 
 DEG = math.pi / 180

@@ -8,10 +8,10 @@ pytest.importorskip("matplotlib")
 
 from matplotlib.figure import Figure  # noqa: E402
 
-from motordyn import sweep  # noqa: E402
-from motordyn.control import experiments
+from motordyn.app import sweep  # noqa: E402
+from motordyn.app import presets as experiments
 from motordyn.control import metrics
-from motordyn.analysis import plotting
+from motordyn.app import plots as plotting
 
 T = np.linspace(0.0, 1.0, 101)
 Y = np.sin(3 * T)                                   # range 1

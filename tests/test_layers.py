@@ -2,9 +2,11 @@
 
 Every module under ``src/motordyn`` is parsed with :mod:`ast` (nothing is imported); every import
 of a motordyn module counts, at the top of a module or deferred inside a function.  Layers, low
-to high: algebra < model < dynamics < control < analysis < cli, with the application layer
-(bench, sweep, ``cli.reproduce``, ``cli.apidoc``) above everything, and the ``motordyn`` command
-(``cli.main``, which dispatches to the application's subcommands) on top.  Inside dynamics, its
+to high: algebra < model < dynamics < control < analysis < cli (the core), with the application
+layer (``motordyn.app``: the article's presets and figures, bench, sweep, reproduce, the warm-up,
+apidoc) above everything, and the ``motordyn`` command (``cli.main``, which dispatches to the
+application's subcommands) on top.  The core never imports the application layer, and
+``import motordyn`` loads neither it nor matplotlib.  Inside dynamics, its
 sub-packages are layers of their own: the contract, then the GA reference and, beside it, the
 other backends (Pinocchio, MuJoCo), then the compiled GA kernels, then the GA backend's factory.
 A module may import its own layer and the layers below it, and never a layer that stands beside
@@ -35,11 +37,10 @@ LAYERS = {
     "motordyn.cli": 8,
     "motordyn": 8,                          # the package's own __init__: the public entry point
     # the application layer, above everything; the core never imports it
-    "motordyn.bench": 9,
-    "motordyn.sweep": 9,
-    "motordyn.cli.reproduce": 9,
-    "motordyn.cli.apidoc": 9,
+    "motordyn.app": 9,
 }
+#: the application layer's package: every module under it is the application, every other one the core
+APP = "motordyn.app"
 #: layers side by side, each with its sub-packages: neither imports the other, whatever their numbers
 APART = (("motordyn.dynamics.ga", "motordyn.dynamics.backends"),)
 #: the ``motordyn`` command itself (the package ``motordyn.cli`` and its ``main``), above everything: it
@@ -216,6 +217,51 @@ def test_the_allow_list_is_still_needed():
 def test_nothing_imports_the_command():
     graph = imports()
     assert not [a for a, targets in graph.items() for b in targets if b in COMMAND and a not in COMMAND]
+
+
+def _core_imports_of_the_app(graph):
+    return sorted((a, b, ln) for a, targets in graph.items() for b, ln in targets.items()
+                  if not _under(a, APP) and a not in COMMAND and _under(b, APP))
+
+
+def test_the_core_never_imports_the_application_layer():
+    """No module outside ``motordyn.app`` (the ``motordyn`` command aside) imports it, deferred or not."""
+    assert all(layer(m) == LAYERS[APP] for m in modules() if _under(m, APP))
+    assert max(layer(m) for m in modules() if not _under(m, APP) and m not in COMMAND) < LAYERS[APP]
+    found = _core_imports_of_the_app(imports())
+    assert not found, "the core imports the application layer:\n" + "\n".join(
+        f"{a} -> {b} (line {ln})" for a, b, ln in found)
+
+
+def test_a_deliberate_import_of_the_application_layer_is_found():
+    graph = {k: dict(v) for k, v in imports().items()}
+    graph["motordyn.control.simulate"]["motordyn.app.presets"] = 1
+    graph["motordyn"]["motordyn.app"] = 2
+    assert {("motordyn.control.simulate", "motordyn.app.presets", 1), ("motordyn", "motordyn.app", 2)} \
+        <= set(_core_imports_of_the_app(graph))
+    assert ("motordyn.control.simulate", "motordyn.app.presets", 1) in upward(graph)
+
+
+def test_import_motordyn_loads_only_the_core():
+    """A fresh interpreter: after ``import motordyn``, no ``motordyn.app*`` module and no matplotlib
+    is loaded, and the import takes at most 0.5 s (goal of issue 25; about 0.2 s on a 2-core machine)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys, time; t0 = time.perf_counter(); import motordyn; dt = time.perf_counter() - t0; "
+            "bad = sorted(m for m in sys.modules if m == 'motordyn.app' or m.startswith('motordyn.app.') "
+            "or m == 'matplotlib' or m.startswith('matplotlib.')); print(repr((bad, dt)))")
+    env = dict(os.environ, PYTHONPATH=str(SRC) + (os.pathsep + os.environ["PYTHONPATH"]
+                                                  if os.environ.get("PYTHONPATH") else ""))
+    best = None
+    for _ in range(3):                                 # the best of three, on a machine that may be busy
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+        assert r.returncode == 0, r.stderr
+        bad, dt = ast.literal_eval(r.stdout.strip().splitlines()[-1])
+        assert bad == [], f"import motordyn loaded {bad}"
+        best = dt if best is None else min(best, dt)
+    assert best <= 0.5, f"import motordyn took {best:.3f} s (goal: at most 0.5 s)"
 
 
 def test_a_deliberate_cycle_is_found():

@@ -261,7 +261,8 @@ def test_sec8_future_work_momentum_observer(planar):
     ``ṗ = τ − ∂H/∂q = τ + Cᵀq̇ − g`` (Eqs. 63, 88): no external torque, no residual; a step
     ``τ_ext`` from 1 s is recovered as the discrete lag ``(1 − (1 − K dt)^k) τ_ext``.  With Eq. 99's
     ``C q̇`` in place of ``Cᵀ q̇`` (the Coriolis torque, not the momentum's rate) it fails."""
-    from motordyn.control import MomentumObserver, experiments, observer
+    from motordyn.app import presets as experiments
+    from motordyn.control import MomentumObserver, observer
     from motordyn.control.disturbances import Step
 
     exp = experiments.get("pd_2dof", backend="ga")

@@ -9,9 +9,10 @@ import shutil
 
 import pytest
 
-from motordyn import cli, sweep
-from motordyn.cli import reproduce
-from motordyn.cli.reproduce import FIGURES
+from motordyn import cli
+from motordyn.app import sweep
+from motordyn.app import reproduce
+from motordyn.app.reproduce import FIGURES
 
 
 @pytest.fixture

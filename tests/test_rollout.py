@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("numba")
 
-from motordyn import sweep  # noqa: E402
+from motordyn.app import sweep  # noqa: E402
 from motordyn.control import controllers as ctl  # noqa: E402
 from motordyn.control import rollout  # noqa: E402
 from motordyn.control import simulate as sim  # noqa: E402

@@ -10,7 +10,7 @@ import pytest
 
 import motordyn
 from motordyn.control import controllers as C
-from motordyn.control import experiments as E
+from motordyn.app import presets as E
 from motordyn.control import references as R
 from motordyn.control import simulate as S
 from motordyn.control.simulate import SimulationDiverged, SymplecticNotConverged, simulate

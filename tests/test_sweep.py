@@ -1,4 +1,4 @@
-"""The robustness sweep (``motordyn.sweep``): execution, outputs, and the verdict's logic."""
+"""The robustness sweep (``motordyn.app.sweep``): execution, outputs, and the verdict's logic."""
 
 import json
 import math
@@ -7,7 +7,7 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import pytest
 
-from motordyn import sweep
+from motordyn.app import sweep
 
 TINY = dict(robots=["planar_2dof"], controllers=["ComputedTorque", "IntegralSlidingMode"],
             scenarios=["nominal", "matched"], seeds=3, t_final=0.3)

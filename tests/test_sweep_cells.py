@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from motordyn import sweep
+from motordyn.app import sweep
 from motordyn.control import metrics as m
 from motordyn.control import disturbances as dist
 

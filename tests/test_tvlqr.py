@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from motordyn.control import controllers as C
-from motordyn.control import experiments as X
+from motordyn.app import presets as X
 from motordyn.control.references import Constant
-from motordyn.control._experiment import summary
+from motordyn.app._experiment import summary
 from motordyn import load
 
 

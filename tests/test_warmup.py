@@ -8,7 +8,7 @@ from motordyn.dynamics.ga.compiled import (kernels as K, kernels_aba as KA, kern
                                            kernels_simd as KS, kernels_simd_hamilton as KH, kernels_simd_solve as KL)
 
 MODULES = (K, KA, KD, KS, KH, KL)
-from motordyn.control import warmup  # noqa: E402
+from motordyn.app import warmup  # noqa: E402
 
 
 def test_every_driver_has_a_task():

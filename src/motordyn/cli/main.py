@@ -102,7 +102,7 @@ def _fmt(x, unit=""):
 
 
 def _simulate(args):
-    from motordyn.control import experiments
+    from motordyn.app import presets as experiments
     from motordyn.control.simulate import SimulationDiverged
 
     prog = "motordyn simulate"
@@ -126,7 +126,7 @@ def _simulate(args):
         if args.save is not None:
             traj.save(args.save)
         if args.plot is not None:
-            from motordyn.analysis.plotting import run_figure
+            from motordyn.app.plots import run_figure
             run_figure(exp, traj, args.plot)
     except (ValueError, OSError, CannotRun) as e:   # bad values, unknown names, unwritable paths
         msg = re.sub(r"^(record_every, )?record_dt:", "--record-dt:", str(e)).replace("record_dt =", "--record-dt")
@@ -143,7 +143,7 @@ def _simulate_report(args, exp, traj):
     """Print the metrics of a ``simulate`` run (text or one JSON object)."""
     import numpy as np
 
-    from motordyn.control import experiments
+    from motordyn.app import presets as experiments
     from motordyn.control.metrics import UNITS, to_json_safe
 
     t_final = exp.t_final if args.t_final is None else args.t_final
@@ -179,7 +179,7 @@ def _simulate_report(args, exp, traj):
 
 
 def _add_simulate(sub):
-    from motordyn.control.experiments import NAMES
+    from motordyn.app.presets import NAMES
     from motordyn.control.simulate import INTEGRATORS
 
     sim = sub.add_parser(
@@ -234,7 +234,7 @@ def _add_simulate(sub):
 
 # ------------------------------------------------------------------------------ bench
 def _bench(args):
-    from motordyn import bench
+    from motordyn.app import bench
 
     if args.out is not None:
         writable_dir(args.out, "--out")
@@ -245,7 +245,7 @@ def _bench(args):
 
 
 def _add_bench(sub):
-    """The ``bench`` subcommand: GA backend vs Pinocchio, as ratios (:mod:`motordyn.bench`)."""
+    """The ``bench`` subcommand: GA backend vs Pinocchio, as ratios (:mod:`motordyn.app.bench`)."""
     b = sub.add_parser(
         "bench", help="time the GA backend against Pinocchio (ratios measured in the same run)",
         description="Time every term of the GA backend against Pinocchio's raw calls in a Python "
@@ -267,7 +267,7 @@ def _warmup(args):
     if importlib.util.find_spec("numba") is None:
         raise CannotRun("numba is not installed: the numpy reference needs no compiling "
                         "(pip install 'motordyn[fast]' for the compiled kernels)")
-    from motordyn.control import warmup
+    from motordyn.app import warmup
 
     def progress(task, seconds):
         print(f"  {task}: {seconds:.1f} s", flush=True)
@@ -279,7 +279,7 @@ def _warmup(args):
 
 
 def _add_warmup(sub):
-    """The ``warmup`` subcommand (:mod:`motordyn.control.warmup`)."""
+    """The ``warmup`` subcommand (:mod:`motordyn.app.warmup`)."""
     w = sub.add_parser(
         "warmup", help="compile every GA kernel into numba's cache (once, after installing)",
         description="Compile every numba kernel of the GA backend ahead of its first use, in "
@@ -294,7 +294,7 @@ def _add_warmup(sub):
 
 # ------------------------------------------------------------------------------ reproduce
 def _reproduce(args):
-    from motordyn.cli import reproduce
+    from motordyn.app import reproduce
 
     writable_dir(args.out, "--out")
     index = reproduce.run(args.out, quick=args.quick, executor="serial" if args.serial else None)
@@ -303,7 +303,7 @@ def _reproduce(args):
 
 
 def _add_reproduce(sub):
-    """The ``reproduce`` subcommand (:mod:`motordyn.cli.reproduce`)."""
+    """The ``reproduce`` subcommand (:mod:`motordyn.app.reproduce`)."""
     r = sub.add_parser(
         "reproduce", help="regenerate every figure and table of comparisons/, with an index page",
         description="Run the six figure scripts of comparisons/ (the article's Figs. 3, 4, 5, 7, 8, 9, "

@@ -1,5 +1,5 @@
 """Argument checks of :func:`motordyn.control.simulate.simulate` (shared with
-:meth:`motordyn.control.experiments.Experiment.run`): each refusal is a ValueError naming the argument."""
+:meth:`motordyn.app.presets.Experiment.run`): each refusal is a ValueError naming the argument."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ Sect. 7.4 can cancel it.  Disturbances compose with ``+``:
 array([[0.5, 0.5]])
 
 Pass one to :func:`motordyn.control.simulate.simulate` (``disturbance=``) or to
-:meth:`motordyn.control.experiments.Experiment.run`.
+:meth:`motordyn.app.presets.Experiment.run`.
 """
 
 from __future__ import annotations

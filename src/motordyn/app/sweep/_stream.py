@@ -18,7 +18,7 @@ def read_log(path):
     Parameters
     ----------
     path : str or Path
-        A file written by :func:`motordyn.sweep.run` with ``out=path``: one JSON object
+        A file written by :func:`motordyn.app.sweep.run` with ``out=path``: one JSON object
         ``{"cell": <run_cell kwargs>, "row": <run_cell result>}`` per line.  A missing file
         is an empty log; a last line without its newline (cut short by a kill) is ignored.
 

@@ -1,6 +1,6 @@
 """The article's Section 7 experiments (Figs. 3-9) as ready-to-run presets.
 
->>> from motordyn import experiments
+>>> from motordyn.app import presets as experiments
 >>> exp = experiments.get("pd_2dof", backend="pinocchio")
 >>> traj = exp.run(t_final=0.5)
 >>> experiments.summary(traj)["final_error"] < 0.4          # rad, still converging at 0.5 s
@@ -41,7 +41,7 @@ import numpy as np
 
 from motordyn.dynamics.contract import registry
 from motordyn.control import controllers as ctl
-from motordyn.control._experiment import Experiment, summary
+from motordyn.app._experiment import Experiment, summary
 from motordyn.control.references import Constant, Sinusoid
 from motordyn.dynamics.contract.loading import load
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from motordyn.control.metrics import to_json_safe
-from motordyn.bench._config import API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
+from motordyn.app.bench._config import API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -382,7 +382,7 @@ def to_json(result):
     Parameters
     ----------
     result : dict
-        From :func:`motordyn.bench.run`.
+        From :func:`motordyn.app.bench.run`.
 
     Returns
     -------

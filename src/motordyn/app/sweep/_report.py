@@ -12,7 +12,7 @@ import numpy as np
 
 from motordyn import ARTICLE
 
-from motordyn.sweep._config import (_COLS, _PERTURBED, CONTROLLERS, DEG, FAIL_ERROR, GAINS, MAX_JOINTS, REJECT_FRACTION,
+from motordyn.app.sweep._config import (_COLS, _PERTURBED, CONTROLLERS, DEG, FAIL_ERROR, GAINS, MAX_JOINTS, REJECT_FRACTION,
                       SCENARIOS)
 
 
@@ -332,7 +332,7 @@ def write_outputs(rows, out_dir, stem="benchmark_controllers", note=""):
             f"t_final = {r0['t_final']:g} s, dt = {r0['dt'] * 1e3:g} ms (explicit Euler, GA plant "
             f"and model). Entries: median / 90th percentile over the seeds; a diverged run "
             f"counts as ∞; failed = diverged, outside the 2 % band at the end, or final error "
-            f"> {FAIL_ERROR / DEG:g}°. Robots and scenarios: `motordyn.sweep`."
+            f"> {FAIL_ERROR / DEG:g}°. Robots and scenarios: `motordyn.app.sweep`."
             f"\n\nGains:\n\n{gains}\n\n{note}\n\n## Rules of the verdict\n\n{RULES}")
     if r0["t_final"] <= 2.0:
         head += ("\n\n**Short run** (quick mode): too short to settle, and the matched step acts "

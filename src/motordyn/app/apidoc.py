@@ -1,6 +1,6 @@
 """The API reference (``docs/api.md``), generated from the numpydoc docstrings.
 
-``python -m motordyn.cli.apidoc > docs/api.md`` regenerates it; the tests check that it is
+``python -m motordyn.app.apidoc > docs/api.md`` regenerates it; the tests check that it is
 current and that every public function, class and method has a numpydoc docstring.
 """
 
@@ -28,10 +28,12 @@ MODULES = ("motordyn",
            "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.ga.compiled.background",
            "motordyn.dynamics.backends.pinocchio",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
-           "motordyn.control.simulate", "motordyn.control.rollout", "motordyn.control.experiments",
+           "motordyn.control.simulate", "motordyn.control.rollout",
            "motordyn.control.metrics", "motordyn.control.observer",
-           "motordyn.analysis.consistency", "motordyn.analysis.whole_body", "motordyn.analysis.plotting",
-           "motordyn.sweep", "motordyn.bench", "motordyn.cli.reproduce", "motordyn.cli.apidoc")
+           "motordyn.analysis.consistency", "motordyn.analysis.whole_body",
+           # the application layer (motordyn.app)
+           "motordyn.app.presets", "motordyn.app.plots",
+           "motordyn.app.sweep", "motordyn.app.bench", "motordyn.app.reproduce", "motordyn.app.apidoc")
 
 
 def _modules():
@@ -131,7 +133,7 @@ def render():
     str
     """
     lines = ["# API reference", "",
-             "Generated from the docstrings by `python -m motordyn.cli.apidoc > docs/api.md`;",
+             "Generated from the docstrings by `python -m motordyn.app.apidoc > docs/api.md`;",
              "`tests/test_docs.py` fails when it is out of date. \"The article\" is",
              f"*\"{ARTICLE}\"*.", ""]
     for mod in _modules():

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motordyn.bench._config import KERNEL, OPS
+from motordyn.app.bench._config import KERNEL, OPS
 
 
 # ---------------------------------------------------------------------------- robots & states

@@ -18,7 +18,7 @@ scaled, model nominal); ``noise`` (measurement noise, std 0.005 rad on ``q``, 0.
 ``q̇``); ``saturation`` (``|τ_j| <= max(1.5 |g_j(q_d)|, 0.5 N·m)``: (5.23, 2.21) N·m on the
 2-DOF, (0.5, 6.67, 0.5, 2.89) N·m on the 4-DOF).
 
-Metrics per run are :func:`motordyn.control.experiments.summary`'s (settling time: 2 % band of
+Metrics per run are :func:`motordyn.app.presets.summary`'s (settling time: 2 % band of
 ``‖e(0)‖``; chattering: total variation of ``τ`` per second; effort: ``∫‖τ‖² dt``); a
 diverged run counts as ``inf`` in all of them.  A run *fails* if it diverged, is outside the
 band at the end (settling time ``inf``) or ends with ``‖e‖ >`` :data:`FAIL_ERROR`.  Cells
@@ -40,11 +40,11 @@ import warnings
 import numpy as np
 
 from motordyn.dynamics.ga.compiled.background import foreground
-from motordyn.sweep._config import (CONTROLLERS, FAIL_ERROR, GAINS, MAX_JOINTS, METRICS, NOISE_STD, QUICK_SEEDS, QUICK_T_FINAL,
+from motordyn.app.sweep._config import (CONTROLLERS, FAIL_ERROR, GAINS, MAX_JOINTS, METRICS, NOISE_STD, QUICK_SEEDS, QUICK_T_FINAL,
                       REJECT_FRACTION, ROBOTS, SAT_FACTOR, SAT_FLOOR, SCENARIOS)
-from motordyn.sweep._report import (RULES, format_diverged, format_table, format_verdict, plot, read_csv, timing_note, verdict,
+from motordyn.app.sweep._report import (RULES, format_diverged, format_table, format_verdict, plot, read_csv, timing_note, verdict,
                       write_csv, write_outputs)
-from motordyn.sweep._stream import execute, read_log
+from motordyn.app.sweep._stream import execute, read_log
 
 
 __all__ = ["ROBOTS", "CONTROLLERS", "SCENARIOS", "GAINS", "METRICS", "FAIL_ERROR", "QUICK_SEEDS",
@@ -124,7 +124,7 @@ def _experiment(robot):
     Its cells differ only in controller and gains (:meth:`Experiment.with_settings` copies);
     the plant, the model and their compiled data are shared, read-only.
     """
-    from motordyn.control import experiments
+    from motordyn.app import presets as experiments
 
     return experiments.get(ROBOTS[robot][0], backend="ga")
 
@@ -189,7 +189,7 @@ def run_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, seed=0
         The cell's arguments, ``diverged``/``unsettled``/``failed`` counts,
         ``<metric>_median`` and ``<metric>_p90`` for each of :data:`METRICS`, ``wall_s``.
     """
-    from motordyn.control import experiments
+    from motordyn.app import presets as experiments
 
     start = time.perf_counter()
     traj = simulate_cell(robot, controller, scenario, seeds, t_final, dt, seed, compiled)

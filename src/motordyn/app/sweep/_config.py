@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from motordyn.control.experiments import ARTICLE_GAINS
+from motordyn.app.presets import ARTICLE_GAINS
 
 DEG = math.pi / 180
 #: robot -> (preset giving target and start, half-width of the q0 perturbation, rad)

@@ -27,7 +27,7 @@ The second anchor is Pinocchio's own batch API, timed at the largest batch (``B 
 the full run, the quick run's largest) for the two terms that have one; the model pool
 (``pin.ModelPool(model, 2)``) and the column-major (Fortran-ordered) batches ``q`` of shape
 ``(model.nq, B)`` and ``v, a, tau, out`` of shape ``(model.nv, B)`` are prepared before
-timing (:class:`motordyn.bench._batch_api.PinBatch`):
+timing (:class:`motordyn.app.bench._batch_api.PinBatch`):
 
 =======================  ==================================================================
 ``inverse_dynamics``     ``pin.rneaInParallel(t, pool, q, v, a, out)``, ``t`` = 1 and 2 threads
@@ -48,7 +48,7 @@ for the record, the numpy reference recursion (``fast=False``) on one state of `
 
 Example
 -------
->>> from motordyn import bench
+>>> from motordyn.app import bench
 >>> result = bench.run(quick=True, out_dir="bench-out")     # doctest: +SKIP
 >>> print(bench.format_report(result))                      # doctest: +SKIP
 """
@@ -59,14 +59,14 @@ import tempfile
 import time
 
 from motordyn.dynamics.ga.compiled.background import foreground
-from motordyn.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MEMORY_BATCH, MEMORY_N,
+from motordyn.app.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MEMORY_BATCH, MEMORY_N,
                       MEMORY_OPS, OPS, QUICK_BATCHES, QUICK_MAX_BATCH, QUICK_ROBOTS)
-from motordyn.bench import _batch_api
-from motordyn.bench._batch_api import with_threads
-from motordyn.bench._isolated import compile_times, peak_memory
-from motordyn.bench._measure import (_best, _ga_call, _load1, _pin_loop, _rel_err, _Robot, _robot_specs,
+from motordyn.app.bench import _batch_api
+from motordyn.app.bench._batch_api import with_threads
+from motordyn.app.bench._isolated import compile_times, peak_memory
+from motordyn.app.bench._measure import (_best, _ga_call, _load1, _pin_loop, _rel_err, _Robot, _robot_specs,
                        _states, _threads, machine, warmup)
-from motordyn.bench._report import evaluate_goals, format_report, format_table, plot, slopes, to_json, write_outputs
+from motordyn.app.bench._report import evaluate_goals, format_report, format_table, plot, slopes, to_json, write_outputs
 
 __all__ = ["OPS", "FULL_ROBOTS", "QUICK_ROBOTS", "FULL_BATCHES", "QUICK_BATCHES", "GOALS", "COLUMNS",
            "run", "warmup", "compile_times", "peak_memory", "slopes", "evaluate_goals",

@@ -10,9 +10,9 @@ warms them all.
 
 It is optional: a kernel missing from the cache is compiled in the background at its first use
 (:mod:`motordyn.dynamics.ga.compiled.background`), the numpy reference answering meanwhile;
-``motordyn warmup`` fills the cache ahead of use, for a server.  It lives in the control layer,
-the lowest that sees both the dynamics kernels and the compiled closed loop
-(:mod:`motordyn.control.rollout`) it warms.
+``motordyn warmup`` fills the cache ahead of use, for a server.  It is part of the application
+layer: it warms the compiled closed loop (:mod:`motordyn.control.rollout`) on the ``pd_2dof``
+preset (:mod:`motordyn.app.presets`).
 """
 
 from __future__ import annotations
@@ -75,7 +75,8 @@ def _rollout():
     preset: the momentum PD law on :data:`ROBOT`, as a controller sweep's cell runs it."""
     import warnings
 
-    from motordyn.control import controllers, experiments
+    from motordyn.app import presets as experiments
+    from motordyn.control import controllers
 
     exp = experiments.get("pd_2dof", backend="ga")
     exp = exp.with_settings(controller=controllers.MomentumPD,

@@ -9,12 +9,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from motordyn.bench._config import MEMORY_BATCH, OPS
+from motordyn.app.bench._config import MEMORY_BATCH, OPS
 
 
 def _subprocess(code, payload, env=None, timeout=1800):
     """Run ``code`` (reading ``json`` from argv[1]) in a fresh interpreter; parse its last line."""
-    src = str(Path(__file__).resolve().parents[2])
+    src = str(Path(__file__).resolve().parents[3])
     e = dict(os.environ if env is None else env)
     e["PYTHONPATH"] = src + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
     r = subprocess.run([sys.executable, "-c", code, json.dumps(payload)], capture_output=True,
@@ -27,7 +27,7 @@ def _subprocess(code, payload, env=None, timeout=1800):
 _WARMUP_CODE = """
 import json, sys, time
 t0 = time.perf_counter()
-from motordyn import bench
+from motordyn.app import bench
 imp = time.perf_counter() - t0
 a = json.loads(sys.argv[1])
 w = bench.warmup(tuple(a["ops"]))
@@ -65,7 +65,7 @@ import json, resource, sys, warnings
 import numpy as np
 a = json.loads(sys.argv[1])
 import motordyn
-from motordyn.bench import _measure
+from motordyn.app.bench import _measure
 def status_kib(key):
     try:
         with open("/proc/self/status") as f:

@@ -2,7 +2,7 @@
 
 Runs the six figure scripts (the article's Figs. 3, 4, 5, 7, 8, 9, on both backends), the
 momentum observer's collision experiment (:data:`OBSERVER`, also on both backends) and the
-controller benchmark (:mod:`motordyn.sweep`), then writes ``index.md`` embedding the
+controller benchmark (:mod:`motordyn.app.sweep`), then writes ``index.md`` embedding the
 figures, the benchmark table and its verdict.  ``quick=True`` shortens every run (about a
 minute in all; smoke-tested in CI).
 """
@@ -79,7 +79,7 @@ def run_observer(out, quick=False):
 
 
 def _steps(out, quick, executor, log):
-    from motordyn import sweep
+    from motordyn.app import sweep
 
     for script, preset, fig in FIGURES:
         yield f"{fig} ({preset})", lambda s=script: run_figure(s, out, quick)
@@ -177,12 +177,12 @@ def run(out_dir="motordyn-results", quick=False, executor=None, progress=None, l
     quick : bool
         Short runs and few seeds (about a minute in all).
     executor : concurrent.futures.Executor, "serial" or None
-        For the controller benchmark (see :func:`motordyn.sweep.run`).
+        For the controller benchmark (see :func:`motordyn.app.sweep.run`).
     progress : bool, optional
         Show a tqdm bar (default: when stderr is a terminal); otherwise one line per step.
     log : str or Path, optional
         Resumable JSON-lines log of the controller benchmark's cells (``out`` of
-        :func:`motordyn.sweep.run`): a re-run with the same log runs only the cells missing.
+        :func:`motordyn.app.sweep.run`): a re-run with the same log runs only the cells missing.
 
     Returns
     -------

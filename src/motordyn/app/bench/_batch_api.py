@@ -15,7 +15,7 @@ import importlib.util
 
 import numpy as np
 
-from motordyn.bench._config import API_OPS, API_THREADS
+from motordyn.app.bench._config import API_OPS, API_THREADS
 
 #: the Pinocchio batch function of each op, and which of the states it reads after ``q, v``
 _CALL = {"inverse_dynamics": ("rneaInParallel", "a"), "forward_dynamics": ("abaInParallel", "tau")}
@@ -27,7 +27,7 @@ def has_batch_api(op, mimic=False):
     Parameters
     ----------
     op : str
-        A :data:`~motordyn.bench.OPS` name.
+        A :data:`~motordyn.app.bench.OPS` name.
     mimic : bool
         The robot has mimic joints: ``pin.abaInParallel`` on Pinocchio's model of
         independent joints ignores the coupling, so its forward dynamics is another model's.
@@ -105,7 +105,7 @@ def calls(op, robot, P, ga_call, threads):
     Parameters
     ----------
     op : str
-    robot : motordyn.bench._measure._Robot
+    robot : motordyn.app.bench._measure._Robot
     P : dict
         Pinocchio-format state rows of the batch (``q, v, a, tau``).
     ga_call : callable

@@ -1,6 +1,6 @@
 """Shared helpers of the article-figure scripts ``comparisons/fig*.py`` (Figs. 3-9).
 
-A script runs one :mod:`motordyn.control.experiments` preset on both backends (:func:`run_cli`),
+A script runs one :mod:`motordyn.app.presets` preset on both backends (:func:`run_cli`),
 draws the article's panels (:func:`figure`, :func:`overlay`, :func:`draw_motion`; solid: GA,
 dashed: Pinocchio) and writes ``<name>.png`` (:func:`save`) and ``<name>.json``
 (:func:`report`).  Cartesian positions use each backend's own
@@ -20,7 +20,7 @@ import numpy as np
 from matplotlib import cm, colormaps, colors
 from matplotlib.figure import Figure
 
-from motordyn.control import experiments
+from motordyn.app import presets as experiments
 from motordyn.control import metrics
 
 __all__ = ["STYLES", "QUICK_T", "run_cli", "report", "figure", "assumptions_box", "overlay",
@@ -43,7 +43,7 @@ def run_cli(name, argv=None, description=""):
     Parameters
     ----------
     name : str
-        One of :data:`motordyn.control.experiments.NAMES`; run with the GA and with the Pinocchio
+        One of :data:`motordyn.app.presets.NAMES`; run with the GA and with the Pinocchio
         backend (plant and model), seed 0, to :data:`QUICK_T` with ``--quick``.
     argv : list of str, optional
         Default ``sys.argv[1:]``.
@@ -80,7 +80,7 @@ def report(out_dir, name, exps, trajs):
     Returns
     -------
     dict
-        The JSON: ``backends`` (:func:`motordyn.control.experiments.summary` of each), the largest
+        The JSON: ``backends`` (:func:`motordyn.app.presets.summary` of each), the largest
         ``|GA - Pinocchio|`` of ``q`` (``max_abs_diff_q``, rad) and of ``τ``
         (``max_abs_diff_tau``, N·m) over the run, ``assumptions``, and the law's own sensitivity
         to rounding, ``max_abs_diff_q_ulp``: the largest ``|q|`` difference between the GA run

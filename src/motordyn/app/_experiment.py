@@ -1,5 +1,5 @@
 """The :class:`Experiment` of a preset (robot, controller, state, reference, solver) and
-the metrics of its runs; the presets themselves are in :mod:`motordyn.control.experiments`."""
+the metrics of its runs; the presets themselves are in :mod:`motordyn.app.presets`."""
 
 from __future__ import annotations
 
