@@ -185,3 +185,71 @@ def test_batch_api_table_and_report_text():
     assert "`num_threads` = 1 and 2" in text and "`numba.set_num_threads(1)` and `(2)`" in text
     assert "load average after these rows: 1.25 to 1.25 (2 CPUs)" in text
     assert "`mass_matrix`: Pinocchio has no batch function" in text
+
+
+def test_rounds_are_added_until_the_ratio_is_stable():
+    """A disturbed first round (GA 10x slower once) makes the run add rounds until a quiet chunk."""
+    import time as _time
+
+    from motordyn.app.bench._measure import _stable, spread
+
+    calls = {"n": 0}
+
+    def pin():
+        _time.sleep(0.005)
+
+    def ga():
+        calls["n"] += 1
+        _time.sleep(0.1 if calls["n"] == 2 else 0.01)   # call 1 calibrates; call 2 is the first round
+
+    best, spreads, rounds = _stable([ga, pin], 0.0, 3, [(0, 1)], max_spread=1.0, max_repeat=12)
+    assert rounds == 6 and spreads[0] < 1.0                     # the second chunk is quiet
+    assert 0.009 < best[0] < 0.05 and 0.004 < best[1] < 0.05     # the min ignores the disturbed round
+    calls["n"] = 0
+    best, spreads, rounds = _stable([ga, pin], 0.0, 3, [(0, 1)], max_spread=0.0, max_repeat=12)
+    assert rounds == 12 and spreads[0] > 0                     # never within 0 %: the cap, spread kept
+    assert spread([2.0, 1.0], [1.0, 1.0]) == pytest.approx(1.0)
+
+
+def test_an_unstable_ratio_and_an_implausible_slope_decide_no_goal():
+    rows = [dict(robot=f"chain{n}", n=n, op="inverse_dynamics", B=100, ga_us_per_state=n ** 0.015,
+                 pin_us_per_call=n ** 1.0, ratio=n ** -0.985) for n in (8, 16, 32, 64)]
+    rows += [dict(robot="ur5", n=6, op="mass_matrix", B=10000, ga_us_per_state=69.0, pin_us_per_call=1.0,
+                  ratio=69.0, spread=3.5, rounds=12, load1=4.2),
+             dict(robot="ur5", n=6, op="inverse_dynamics", B=10000, ga_us_per_state=0.2, pin_us_per_call=1.0,
+                  ratio=0.2, spread=0.05, rounds=3, load1=0.5)]
+    s = bench.slopes(rows)
+    goals = {g["key"]: g for g in bench.evaluate_goals(dict(rows=rows, slopes=s))}
+    assert goals["slope:inverse_dynamics"]["status"] == "UNRELIABLE"         # 0.015 is no O(n) fit
+    assert "implausible" in goals["slope:inverse_dynamics"]["note"]
+    assert goals["ratio:ur5:mass_matrix:large"]["status"] == "UNRELIABLE"
+    assert "350 % over 12 rounds, load 4.2" in goals["ratio:ur5:mass_matrix:large"]["note"]
+    assert goals["ratio:ur5:inverse_dynamics:large"]["status"] == "PASS (stretch)"   # stable: decides
+    from motordyn.app.bench._report import _ratio_pivot, _unstable_note
+    assert "69.00 (unstable)" in _ratio_pivot(rows) and "0.20 (unstable)" not in _ratio_pivot(rows)
+    note = _unstable_note(dict(rows=rows, machine=dict(cpu_count=2)))
+    assert note.startswith("**1 of 6 ratios are unstable**") and "ur5 mass_matrix B=10000 (350 %)" in note
+
+
+def test_the_plot_legend_draws_each_line_as_it_is(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+    from motordyn.app.bench import _report
+
+    rows = [dict(robot=f"chain{n}", n=n, op="inverse_dynamics", B=B, ga_us_per_state=1.0 * n,
+                 pin_us_per_call=2.0 * n) for n in (8, 16) for B in (1, 1000)]
+    seen = []
+    save = Figure.savefig
+
+    def spy(fig, path, **kw):
+        for ax in fig.axes:
+            handles, labels = ax.get_legend_handles_labels()
+            leg = ax.get_legend()
+            seen.extend((lab, h.get_linestyle(), h.get_markerfacecolor(), leg.handlelength)
+                        for h, lab in zip(handles, labels))
+        return save(fig, path, **kw)
+    monkeypatch.setattr(Figure, "savefig", spy)
+    _report.plot(dict(rows=rows), tmp_path / "p.png")
+    assert {(lab, ls) for lab, ls, _, _ in seen} == {("GA B=1 (dashed)", "--"), ("Pinocchio B=1 (dashed)", "--"),
+                                                     ("GA B=1000 (solid)", "-"), ("Pinocchio B=1000 (solid)", "-")}
+    assert all(fc == "none" for lab, _, fc, _ in seen if "B=1 " in lab)
+    assert all(hl >= 4 for *_, hl in seen)

@@ -266,7 +266,7 @@ def test_cli_summary_plot_and_save(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["nope"], "invalid choice"),
+    (["nope"], "'nope': not a URDF path"),
     (["pd_2dof", "--reference", "a,b"], "--reference"),
     (["pd_2dof", "--reference", "0.1,0.2,0.3"], "2 joint angles"),
     (["ismc_tracking_4dof", "--reference", "0.1,0.2,0.3,0.4"], "time-varying"),

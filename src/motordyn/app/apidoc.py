@@ -32,7 +32,7 @@ MODULES = ("motordyn",
            "motordyn.control.metrics", "motordyn.control.observer",
            "motordyn.analysis.consistency", "motordyn.analysis.whole_body",
            # the application layer (motordyn.app)
-           "motordyn.app.presets", "motordyn.app.plots",
+           "motordyn.app.presets", "motordyn.app.custom", "motordyn.app.plots",
            "motordyn.app.sweep", "motordyn.app.bench", "motordyn.app.reproduce", "motordyn.app.apidoc")
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import textwrap
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from matplotlib.figure import Figure
 from motordyn.app import presets as experiments
 from motordyn.control import metrics
 
-__all__ = ["STYLES", "QUICK_T", "run_cli", "report", "figure", "assumptions_box", "overlay",
+__all__ = ["STYLES", "QUICK_T", "QUICK_NOTE", "quick_mode", "is_quick", "run_cli", "report", "figure", "assumptions_box", "overlay",
            "absolute_angles_2dof", "com_positions", "mass_positions", "stick_figures",
            "end_mass_paths", "draw_motion", "save", "run_figure", "backend_difference", "COINCIDE"]
 
@@ -64,8 +65,40 @@ def run_cli(name, argv=None, description=""):
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     exps = {b: experiments.get(name, backend=b) for b in experiments.BACKENDS}
-    t_final = QUICK_T if args.quick else None
-    return args, exps, {b: e.run(t_final=t_final, seed=0, progress=False) for b, e in exps.items()}
+    if args.quick:
+        exps = {b: quick_mode(e) for b, e in exps.items()}
+    return args, exps, {b: e.run(seed=0, progress=False) for b, e in exps.items()}
+
+
+#: the first assumption of a quick run's experiment (:func:`quick_mode`), which its figure's title repeats
+QUICK_NOTE = "QUICK MODE (a smoke test, not a result)"
+
+
+def quick_mode(exp, t_final=QUICK_T):
+    """``exp`` cut to ``t_final``, its assumptions saying so, as the figures of a quick run show it.
+
+    Parameters
+    ----------
+    exp : Experiment
+    t_final : float
+        Duration of the quick run (s).
+
+    Returns
+    -------
+    Experiment
+        With ``t_final`` and assumptions that state the duration actually run: a first line
+        :data:`QUICK_NOTE`, and the preset's ``t_final = … s`` replaced.
+    """
+    full = exp.t_final
+    lines = [re.sub(r"t_final = [0-9.]+ s", f"t_final = {t_final:g} s (quick mode; the preset runs {full:g} s)", a)
+             for a in exp.assumptions]
+    head = f"{QUICK_NOTE}: this run stops at t_final = {t_final:g} s; the preset runs {full:g} s."
+    return exp.with_settings(t_final=float(t_final), assumptions=(head, *lines))
+
+
+def is_quick(exp):
+    """Whether ``exp`` is a quick run's (:func:`quick_mode`)."""
+    return bool(exp.assumptions) and exp.assumptions[0].startswith(QUICK_NOTE)
 
 
 def report(out_dir, name, exps, trajs):
@@ -196,6 +229,8 @@ def figure(exp, nrows, ncols, panel=(4.2, 2.7)):
     gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[panel[1]] * nrows + [text_h])
     assumptions_box(fig.add_subplot(gs[nrows, :]), exp.assumptions, chars)
     title = f"Article {exp.article}: {exp.description}  (solid: GA, dashed: Pinocchio)"
+    if is_quick(exp):
+        title = f"{QUICK_NOTE}, t_final = {exp.t_final:g} s. {title}"
     fig.suptitle(textwrap.fill(title, int(width * 11)), fontsize=11)
     return fig, gs
 

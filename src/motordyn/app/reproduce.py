@@ -115,8 +115,14 @@ def _index(out, quick):
              "overlays the GA backend (solid) and Pinocchio (dashed); the assumptions the article "
              "leaves open are printed under each figure. Metrics per backend are in the `.json` "
              "beside each figure.", ""]
+    mark = ""
+    if quick:
+        lines += ["**Quick mode: a smoke test, not a result.** Every run is cut short (the figures to "
+                  "1 s, the controller benchmark to 1 s and few seeds), too short to settle: the metrics, "
+                  "figures and verdicts below say whether the code runs, not what the article claims.", ""]
+        mark = " (quick mode)"
     for script, preset, fig in FIGURES:
-        lines += [f"## {fig}: `{preset}`", "", f"![{fig}]({preset}.png)", ""]
+        lines += [f"## {fig}: `{preset}`{mark}", "", f"![{fig}]({preset}.png)", ""]
         meta = out / f"{preset}.json"
         if meta.exists():
             data = json.loads(meta.read_text())
@@ -131,7 +137,7 @@ def _index(out, quick):
                           + (" (this closed loop amplifies rounding, so the gap between the backends is that "
                              "amplification, not a disagreement of their dynamics)."
                              if data["max_abs_diff_q_ulp"] > 1e-9 else "."), ""]
-    lines += _observer_section(out)
+    lines += _observer_section(out, mark)
     if (out / "mujoco-fidelity.md").exists():
         lines += ["## MuJoCo's reading of the URDFs", "",
                   "Where MuJoCo's import of a URDF differs from the file, robot by robot: "
@@ -139,17 +145,17 @@ def _index(out, quick):
     bench = out / "benchmark_controllers.md"
     if bench.exists():
         body = bench.read_text().split("\n", 1)[1]
-        lines += ["## Controller benchmark", "", "![benchmark](benchmark_controllers.png)", "",
+        lines += [f"## Controller benchmark{mark}", "", "![benchmark](benchmark_controllers.png)", "",
                   body.replace("\n## ", "\n### ")]
     (out / "index.md").write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
 
 
-def _observer_section(out):
+def _observer_section(out, mark=""):
     meta = out / f"{OBSERVER}.json"
     if not meta.exists():
         return []
     data = json.loads(meta.read_text())
-    lines = ["## Momentum observer: a collision on " + data["robot"], "",
+    lines = ["## Momentum observer: a collision on " + data["robot"] + mark, "",
              f"![momentum observer]({OBSERVER}.png)", "",
              f"A {1e3 * data['duration']:g} ms external torque pulse at t = {data['t_hit']:g} s, "
              f"observer gain K = {data['gain']:g}/s, threshold {data['threshold']:g} N·m "

@@ -108,7 +108,7 @@ def _simulate(args):
     prog = "motordyn simulate"
     try:
         if args.plot == "":                  # --plot without a file name
-            args.plot = f"{args.name}.png"
+            args.plot = f"{Path(args.name).stem}.png"
         if args.save is not None and Path(args.save).suffix not in (".npz", ".csv"):
             raise ValueError(f"--save: expected a .npz or .csv file name, got {args.save!r}")
         if args.plot is not None and Path(args.plot).suffix.lower() != ".png":
@@ -116,10 +116,10 @@ def _simulate(args):
         for path, option in ((args.save, "--save"), (args.plot, "--plot")):
             if path is not None:
                 writable_file(path, option)
-        exp = experiments.get(args.name, backend=args.backend, model_backend=args.model_backend)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            traj = exp.run(reference=args.reference, disturbance=args.disturbance,
+            exp, reference = _experiment(args, experiments)
+            traj = exp.run(reference=reference, disturbance=args.disturbance,
                            mass_scale=args.mass_scale, noise=args.noise,
                            saturation=args.saturation, t_final=args.t_final, dt=args.dt,
                            integrator=args.integrator, seed=args.seed, record_dt=args.record_dt)
@@ -137,6 +137,34 @@ def _simulate(args):
         print(f"warning: {w}", file=sys.stderr)        # (the summary reports a divergence)
     _simulate_report(args, exp, traj)
     return EXIT_FAILED if traj.diverged.any() else EXIT_OK
+
+
+def _experiment(args, experiments):
+    """The run ``motordyn simulate`` asked for, and the target to pass to its ``run``.
+
+    A preset name without ``--controller`` is the article's preset (``--gains`` overrides
+    some of its gains, ``--target`` its target); anything else is a robot source run under
+    ``--controller`` (default ``computed_torque``) by :func:`motordyn.app.custom.experiment`.
+    """
+    from motordyn.app import custom
+
+    if args.name in experiments.NAMES and args.controller is None:
+        if args.q0 is not None:
+            raise ValueError("--q0: a preset starts from the article's state; give a robot "
+                             "(e.g. planar_2dof) with --controller to choose the start")
+        exp = experiments.get(args.name, backend=args.backend, model_backend=args.model_backend)
+        if args.gains is not None:
+            exp = exp.with_settings(gains=custom.parse_gains(args.gains, exp.controller, exp.gains))
+        return exp, args.reference
+    if args.name in experiments.NAMES:
+        raise ValueError(f"--controller: {args.name} is a preset with its own controller; give a robot "
+                         f"instead (e.g. {experiments.get(args.name).robot}) to choose the controller")
+    exp = custom.experiment(args.name, args.controller or "computed_torque", args.gains,
+                            target=args.reference, q0=args.q0,
+                            t_final=2.0 if args.t_final is None else args.t_final,
+                            dt=1e-3 if args.dt is None else args.dt,
+                            backend=args.backend, model_backend=args.model_backend)
+    return exp, None
 
 
 def _simulate_report(args, exp, traj):
@@ -159,14 +187,21 @@ def _simulate_report(args, exp, traj):
         for path, what in written:
             print(f"{what} written to {path}", file=sys.stderr)
         return
-    deg = lambda x: np.array2string(np.degrees(x), precision=3, suppress_small=True)  # noqa: E731
+    from motordyn.app.custom import ARTICLE
+
+    if exp.article == ARTICLE:        # any robot: its coordinates as they are (rad, m)
+        unit = "(rad, m)"
+        deg = lambda x: np.array2string(np.asarray(x), precision=4, suppress_small=True)  # noqa: E731
+    else:
+        unit = "deg"
+        deg = lambda x: np.array2string(np.degrees(x), precision=3, suppress_small=True)  # noqa: E731
     print(f"{exp.name} ({exp.article}): {exp.description}")
     print(f"  {exp.controller.__name__} on {exp.robot}; plant {exp.backend}, model "
           f"{exp.model_backend}; {args.integrator or exp.integrator}, dt = {dt:g} s, "
           f"t_final = {t_final:g} s; disturbance {args.disturbance or 'none'}, "
           f"mass scale {args.mass_scale:g}, noise {args.noise:g}")
-    print(f"  q(T)   = {deg(traj.q[-1, 0])} deg at T = {traj.t[-1]:g} s")
-    print(f"  q_d(T) = {deg(traj.q_ref[-1, 0])} deg")
+    print(f"  q(T)   = {deg(traj.q[-1, 0])} {unit} at T = {traj.t[-1]:g} s")
+    print(f"  q_d(T) = {deg(traj.q_ref[-1, 0])} {unit}")
     print(f"  final error {_fmt(m['final_error'], 'rad')} ({_fmt(math.degrees(m['final_error']), 'deg')}), "
           f"rms {_fmt(m['rms_error'], 'rad')}, max {_fmt(m['max_error'], 'rad')}")
     print(f"  settling time {_fmt(m['settling_time'], 's')}, overshoot {_fmt(m['overshoot'], '%')}")
@@ -179,30 +214,48 @@ def _simulate_report(args, exp, traj):
 
 
 def _add_simulate(sub):
+    from motordyn.app.custom import CONTROLLERS
     from motordyn.app.presets import NAMES
     from motordyn.control.simulate import INTEGRATORS
 
     sim = sub.add_parser(
-        "simulate", help="run one of the article's Section 7 experiments",
-        description="Run a preset of the article's Section 7 (Figs. 3-9) and print its metrics.\n"
-                    "Angles are joint angles in rad (the 2-DOF presets convert the article's\n"
-                    "absolute angles: q = (θ1, θ2 - θ1)). Exit status 0 on a completed run,\n"
+        "simulate", help="run an article preset, or any robot under a chosen controller",
+        description="Run a preset of the article's Section 7 (Figs. 3-9), or any robot under a\n"
+                    "controller of motordyn.control (--controller, --gains, --target, --q0), and\n"
+                    "print its metrics. Angles are joint angles in rad (the 2-DOF presets convert\n"
+                    "the article's absolute angles: q = (θ1, θ2 - θ1)). Exit status 0 on a completed run,\n"
                     "1 if the run diverged, 2 if it could not run (bad input, unwritable output,\n"
                     "a trace too large: see --record-dt).",
-        epilog="presets: " + ", ".join(NAMES) + "\n\nexamples:\n"
+        epilog="presets: " + ", ".join(NAMES) + "\ncontrollers (--controller, and their default gains): "
+               + "; ".join(k + (" (" + ", ".join(f"{g}={x:g}" for g, x in v[1].items()) + ")" if v[1] else "")
+                           for k, v in CONTROLLERS.items()) + "\n\nexamples:\n"
                "  motordyn simulate pd_2dof\n"
+               "  motordyn simulate pd_2dof --gains kp=300 --target 0.5,-0.2\n"
+               "  motordyn simulate ur5 --controller computed_torque --gains kp=400,kd=40 \\\n"
+               "      --target 0.5,-1,1,0,0.3,0 --t-final 1\n"
+               "  motordyn simulate path/to/robot.urdf --controller pd_gravity --json\n"
                "  motordyn simulate ismc_4dof --backend pinocchio --disturbance matched --json\n"
                "  motordyn simulate pd_2dof --reference 0.5,-0.2 --plot pd.png --save pd.npz\n"
                "  motordyn simulate pd_2dof --plot            (writes pd_2dof.png)",
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    sim.add_argument("name", metavar="NAME", choices=NAMES,
-                     help="preset: " + ", ".join(NAMES))
+    sim.add_argument("name", metavar="PRESET|ROBOT",
+                     help="an article preset (" + ", ".join(NAMES) + "), or any robot source "
+                          "(bundled or example-robot-data name, URDF path) run under --controller")
+    sim.add_argument("--controller", default=None, metavar="LAW",
+                     help="the law on a ROBOT (default computed_torque): " + ", ".join(CONTROLLERS))
+    sim.add_argument("--gains", default=None, metavar="K=V,...",
+                     help="gains of the law, e.g. kp=100,kd=20 (one value for every joint, or values "
+                          "joined by ':', one a joint); default: the preset's, or the law's defaults")
+    sim.add_argument("--q0", type=floats, default=None, metavar="Q1,Q2,...",
+                     help="start configuration of a ROBOT run (default: its neutral configuration)")
     sim.add_argument("--backend", choices=registry.names(), default="ga",
                      help="backend of the simulated plant (default ga)")
     sim.add_argument("--model-backend", choices=registry.names(), default=None,
                      help="backend of the controller's model (default: --backend)")
-    sim.add_argument("--reference", type=floats, default=None, metavar="Q1,Q2,...",
-                     help="new target joint angles (rad), point-to-point presets only")
+    sim.add_argument("--target", "--reference", dest="reference", type=floats, default=None,
+                     metavar="Q1,Q2,...",
+                     help="target configuration (rad, m): a new target of a point-to-point preset, "
+                          "or a ROBOT run's (default: its start)")
     sim.add_argument("--disturbance", choices=("none", "matched"), default=None,
                      help="matched disturbance torque (default none; 'matched' = 0.3 N·m step "
                           "at 1 s + 0.2 N·m sine at 1 Hz on every joint)")

@@ -13,11 +13,14 @@ class Constant:
     Parameters
     ----------
     q : array_like, shape (n,) or (B, n)
+    nv : int, optional
+        The size of the zero velocity and acceleration, where it is not that of ``q``
+        (ball, planar or floating joints: ``nv < nq``).  Default: ``q``'s.
     """
 
-    def __init__(self, q):
+    def __init__(self, q, nv=None):
         self.q = np.asarray(q, dtype=float)
-        self._zero = np.zeros_like(self.q)
+        self._zero = np.zeros_like(self.q) if nv is None else np.zeros(self.q.shape[:-1] + (int(nv),))
 
     def __call__(self, t):
         """Return ``(q_d, q̇_d, q̈_d)`` at time ``t`` (s)."""

@@ -59,12 +59,13 @@ import tempfile
 import time
 
 from motordyn.dynamics.ga.compiled.background import foreground
-from motordyn.app.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MEMORY_BATCH, MEMORY_N,
+from motordyn.app.bench._config import (COLUMNS, FULL_BATCHES, FULL_ROBOTS, GIB, GOALS, MAX_ROUNDS_FACTOR,
+                                       MEMORY_BATCH, MEMORY_N, STABLE_SPREAD,
                       MEMORY_OPS, OPS, QUICK_BATCHES, QUICK_MAX_BATCH, QUICK_ROBOTS)
 from motordyn.app.bench import _batch_api
 from motordyn.app.bench._batch_api import with_threads
 from motordyn.app.bench._isolated import compile_times, peak_memory
-from motordyn.app.bench._measure import (_best, _ga_call, _load1, _pin_loop, _rel_err, _Robot, _robot_specs,
+from motordyn.app.bench._measure import (_best, _stable, _ga_call, _load1, _pin_loop, _rel_err, _Robot, _robot_specs,
                        _states, _threads, machine, warmup)
 from motordyn.app.bench._report import evaluate_goals, format_report, format_table, plot, slopes, to_json, write_outputs
 
@@ -101,7 +102,9 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
     seed : int
         Seed of the random chains and states.
     repeat : int, optional
-        ``timeit.repeat`` repeats (min taken); default 5, or 3 when ``quick``.
+        Interleaved repeats (the min taken); default 5, or 3 when ``quick``.  More are added,
+        ``repeat`` at a time and up to ``MAX_ROUNDS_FACTOR × repeat``, until the ratios are
+        stable (:data:`~motordyn.app.bench._config.STABLE_SPREAD`).
     min_time : float, optional
         Each repeat runs the call enough times to last at least this long (s); default
         0.2, or 0.01 when ``quick``.
@@ -129,8 +132,9 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
         batches that use the parallel drivers and for the batch-API rows: the per-core
         comparison),
         ``pin_iface_us_per_state`` and ``ga_numpy_us_per_state`` (``None`` where not
-        timed), ``rel_err`` (GA vs raw Pinocchio at the first state) and ``load1`` (the
-        machine's 1-minute load average after the measurement); at the largest batch, for
+        timed), ``rel_err`` (GA vs raw Pinocchio at the first state), ``load1`` (the
+        machine's 1-minute load average after the measurement), ``spread`` (of the per-round
+        ratios GA/Pinocchio, the larger of ``ratio`` and ``ratio1``'s) and ``rounds``; at the largest batch, for
         ``inverse_dynamics`` and ``forward_dynamics`` (not of a mimic robot), the batch-API
         anchor: ``pin_api1_us_per_state`` and ``pin_api2_us_per_state`` (Pinocchio's
         ``*InParallel`` on 1 and 2 threads), ``ga2_us_per_state`` (the GA on 2 numba
@@ -183,7 +187,11 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
                         fns["iface"] = _ga_call(op, robot.pin, S)
                     if B == Bmax:                        # the batch-API anchor: ga1, api1, ga2, api2
                         fns.update(_batch_api.calls(op, robot, P, fns["ga"], api_threads))
-                    t = dict(zip(fns, (x / B for x in _best(list(fns.values()), min_time, repeat))))
+                    keys = list(fns)
+                    pairs = [(keys.index(k), keys.index("pin")) for k in ("ga", "ga1") if k in fns]
+                    best, spreads, rounds = _stable(list(fns.values()), min_time, repeat, pairs,
+                                                    STABLE_SPREAD, MAX_ROUNDS_FACTOR * repeat)
+                    t = dict(zip(fns, (x / B for x in best)))
                     ga, pn, ga1 = t["ga"], t["pin"], t.get("ga1")
                     ref = None
                     if robot.ga_numpy is not None and B == 1:
@@ -194,7 +202,8 @@ def run(robots=None, batches=None, ops=OPS, quick=False, out_dir=None, *, seed=0
                                      ratio1=None if ga1 is None else ga1 / pn,
                                      pin_iface_us_per_state=None if "iface" not in t else t["iface"] * 1e6,
                                      ga_numpy_us_per_state=None if ref is None else ref * 1e6,
-                                     rel_err=err, load1=_load1(), **_batch_api.row_fields(t)))
+                                     rel_err=err, load1=_load1(), spread=max(spreads), rounds=rounds,
+                                     **_batch_api.row_fields(t)))
             say(f"{label} (n={robot.n}) {time.perf_counter() - t_robot:.1f} s")
             del S_all, P_all, robot
         if memory:

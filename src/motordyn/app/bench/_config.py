@@ -26,6 +26,17 @@ MEMORY_BATCH, MEMORY_N = 10000, 64
 MEMORY_OPS = ("mass_matrix", "coriolis_matrix")
 GIB = 2 ** 30
 
+#: a ratio is stable when its per-round values (GA and Pinocchio timed in turn) spread by at most
+#: this fraction, ``(max - min) / min``; rounds are added ``repeat`` at a time until it is, up to
+#: ``MAX_ROUNDS_FACTOR × repeat`` rounds, and a ratio still above it is reported unstable, with
+#: its spread and the load average, and decides no goal
+STABLE_SPREAD = 0.15
+MAX_ROUNDS_FACTOR = 4
+#: the least log-log slope a fit of an O(n) (inverse, forward dynamics) or O(n²) (mass matrix)
+#: term can have once the recursion, not the call overhead, dominates: below it the fit measured
+#: the overhead or a disturbed run, and decides no goal
+SLOPE_FLOOR = {"inverse_dynamics": 0.5, "forward_dynamics": 0.5, "mass_matrix": 1.0}
+
 #: (key, description, goal, stretch goal): every goal is "value <= goal"
 GOALS = (
     ("ratio:ur5:inverse_dynamics:large", "ur5 inverse_dynamics, large batch: GA/Pin", 1.0, 0.5),
@@ -40,6 +51,6 @@ GOALS = (
 
 COLUMNS = ("robot", "n", "op", "B", "ga_us_per_state", "pin_us_per_call", "ratio",
            "ga1_us_per_state", "ratio1", "pin_iface_us_per_state", "ga_numpy_us_per_state",
-           "rel_err", "load1",
+           "rel_err", "load1", "spread", "rounds",
            # the batch-API anchor (API_THREADS = 1 and 2 threads; the 1-thread GA is ga1_us_per_state)
            "pin_api1_us_per_state", "ratio_api1", "ga2_us_per_state", "pin_api2_us_per_state", "ratio_api2")

@@ -192,12 +192,48 @@ def _best(fns, min_time, repeat):
     The repeats of the callables are interleaved (``a b a b ...``), so that a change of
     the machine's load hits both sides of a ratio alike.
     """
-    numbers = [_calibrate(f, min_time) for f in fns]
-    best = [math.inf] * len(fns)
+    return _rounds(fns, [_calibrate(f, min_time) for f in fns], repeat)[0]
+
+
+def _rounds(fns, numbers, repeat, samples=None):
+    """``(best, samples)``: ``repeat`` more interleaved rounds of ``fns``, appended to ``samples``."""
+    samples = [[] for _ in fns] if samples is None else samples
     for _ in range(repeat):
         for k, (f, number) in enumerate(zip(fns, numbers)):
-            best[k] = min(best[k], timeit.timeit(f, number=number) / number)
-    return best
+            samples[k].append(timeit.timeit(f, number=number) / number)
+    return [min(x) for x in samples], samples
+
+
+def spread(a, b):
+    """Relative spread of the per-round ratios ``a_k / b_k``: ``(max - min) / min``."""
+    r = np.asarray(a) / np.asarray(b)
+    return float((r.max() - r.min()) / r.min())
+
+
+def _stable(fns, min_time, repeat, pairs, max_spread, max_repeat):
+    """Seconds per call of each of ``fns``, with the rounds repeated until the ratios are stable.
+
+    Rounds of :func:`_best` (interleaved) are added, ``repeat`` at a time, until the
+    per-round ratio of every pair ``(i, j)`` of ``pairs`` (``fns[i] / fns[j]``) spreads by at
+    most ``max_spread`` (:func:`spread`) over the last ``repeat`` rounds, or ``max_repeat``
+    rounds have run.  The result is the min over all rounds (a disturbance only slows a
+    call down); the spread says whether the machine was quiet enough for it to hold.
+
+    Returns
+    -------
+    best : list of float
+        The min over the rounds of each callable.
+    spreads : list of float
+        The spread of each pair over the last ``repeat`` rounds.
+    rounds : int
+    """
+    numbers = [_calibrate(f, min_time) for f in fns]
+    best, samples = _rounds(fns, numbers, repeat)
+    while True:
+        spreads = [spread(samples[i][-repeat:], samples[j][-repeat:]) for i, j in pairs]
+        if all(x <= max_spread for x in spreads) or len(samples[0]) >= max_repeat:
+            return best, spreads, len(samples[0])
+        best, samples = _rounds(fns, numbers, repeat, samples)
 
 
 def _threads():

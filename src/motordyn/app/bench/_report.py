@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from motordyn.control.metrics import to_json_safe
-from motordyn.app.bench._config import API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS
+from motordyn.app.bench._config import (API_OPS, COLUMNS, FIT_RANGE, FULL_BATCHES, GIB, GOALS, SLOPE_FLOOR,
+                                       STABLE_SPREAD)
 
 
 # ---------------------------------------------------------------------------- analysis
@@ -57,6 +58,13 @@ def slopes(rows, fit_range=FIT_RANGE, B=None):
     return out
 
 
+def _row_at(rows, robot, op, B):
+    for r in rows:
+        if r["robot"] == robot and r["op"] == op and r["B"] == B:
+            return r
+    return None
+
+
 def _ratio_at(rows, robot, op, B):
     for r in rows:
         if r["robot"] == robot and r["op"] == op and r["B"] == B:
@@ -85,11 +93,16 @@ def evaluate_goals(result):
     for key, desc, goal, stretch in GOALS:
         kind, *rest = key.split(":")
         value, note = None, ""
+        shaky = ""
         if kind == "ratio" and ur5_B:
             robot, op, which = rest
             B = ur5_B[-1] if which == "large" else int(which)
             value = _ratio_at(rows, robot, op, B)
             note = f"B={B}"
+            row = _row_at(rows, robot, op, B)
+            if row is not None and unstable(row):
+                shaky = (f"unstable: the per-round ratios spread by {100 * row['spread']:.0f} % over "
+                         f"{row['rounds']} rounds, load {row.get('load1')}")
             if which == "large" and B < FULL_BATCHES[-1]:     # not the batch the goal is stated at
                 note = (f"goal is stated at B={FULL_BATCHES[-1]}; measured at B={B} only"
                         + (f": {value:.3f}" if value is not None else ""))
@@ -100,13 +113,19 @@ def evaluate_goals(result):
             if value is not None:
                 pin_s = s["ops"][rest[0]]["pin"]
                 note = f"B={s['B']}, n={s['n']}; Pinocchio {pin_s:.2f}"
+                floor = SLOPE_FLOOR.get(rest[0])
+                if floor is not None and value < floor:
+                    shaky = (f"implausible: a slope below {floor:g} means the fit measured the call "
+                             "overhead or a disturbed run, not the recursion")
         elif kind == "memory":
             m = (result.get("memory") or {}).get(rest[0])
             if m:
                 value = m["increase_bytes"] / GIB
                 note = (f"B={m['B']}, n={m['n']}; output {m['output_bytes'] / GIB:.3f} GiB"
                         + ("" if m.get("peak_reset") else "; upper bound (peak not reset)"))
-        if value is None:
+        if shaky:
+            status, note = "UNRELIABLE", f"{note}; {shaky}" if note else shaky
+        elif value is None:
             status = "n/a"
         elif stretch is not None and value <= stretch:
             status = "PASS (stretch)"
@@ -142,11 +161,12 @@ def format_table(rows, anchor="loop"):
     if anchor == "loop":
         head = ("robot", "n", "op", "B", "GA µs/state", "Pin µs/call", "ratio GA/Pin",
                 "GA 1-thread µs/state", "ratio 1-thread", "Pin iface µs/state", "GA numpy µs/state",
-                "rel err", "load")
+                "rel err", "load", "spread")
         cells = [(r["robot"], str(r["n"]), r["op"], str(r["B"]), _f(r["ga_us_per_state"]),
                   _f(r["pin_us_per_call"]), _f(r["ratio"], "{:.2f}"), _f(r.get("ga1_us_per_state")),
                   _f(r.get("ratio1"), "{:.2f}"), _f(r["pin_iface_us_per_state"]),
-                  _f(r["ga_numpy_us_per_state"]), _f(r["rel_err"], "{:.0e}"), _f(r.get("load1"), "{:.2f}"))
+                  _f(r["ga_numpy_us_per_state"]), _f(r["rel_err"], "{:.0e}"), _f(r.get("load1"), "{:.2f}"),
+                  _spread_cell(r))
                  for r in rows]
     elif anchor == "batch_api":
         head = ("robot", "n", "op", "B", "Pin API 1 thread µs/state", "GA 1 thread µs/state",
@@ -161,6 +181,32 @@ def format_table(rows, anchor="loop"):
         raise ValueError(f"anchor: expected 'loop' or 'batch_api', got {anchor!r}")
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
     return "\n".join(lines + ["| " + " | ".join(c) + " |" for c in cells])
+
+
+def unstable(row):
+    """Whether a row's ratios spread by more than :data:`STABLE_SPREAD` over its rounds."""
+    return row.get("spread") is not None and row["spread"] > STABLE_SPREAD
+
+
+def _spread_cell(r):
+    if r.get("spread") is None:
+        return "–"
+    cell = f"{100 * r['spread']:.0f} % ({r.get('rounds')} rounds)"
+    return f"**{cell}, unstable**" if unstable(r) else cell
+
+
+def _unstable_note(result):
+    """The rows whose ratios did not settle, with their spread and the load: they decide no goal."""
+    bad = [r for r in result["rows"] if unstable(r)]
+    if not bad:
+        return ""
+    cpus = result.get("machine", {}).get("cpu_count")
+    return (f"**{len(bad)} of {len(result['rows'])} ratios are unstable**: their per-round values still "
+            f"spread by more than {100 * STABLE_SPREAD:.0f} % after {max(r['rounds'] for r in bad)} rounds "
+            f"(the machine was disturbed: load average up to {max(r.get('load1') or 0 for r in bad):.2f} "
+            f"on {cpus} CPUs); they decide no goal: "
+            + ", ".join(f"{r['robot']} {r['op']} B={r['B']} ({100 * r['spread']:.0f} %)" for r in bad[:8])
+            + (" …" if len(bad) > 8 else "") + ".")
 
 
 def _api_rows(rows):
@@ -210,8 +256,11 @@ def _ratio_pivot(rows):
     lines = ["| robot | n | op | " + " | ".join(c[0] for c in cols) + " |",
              "|---|---|---|" + "|".join("---" for _ in cols) + "|"]
     for robot, n, op in keys:
-        vals = [by.get((robot, op, b), {}).get(key) for _, b, key in cols]
-        lines.append(f"| {robot} | {n} | {op} | " + " | ".join(_f(v, "{:.2f}") for v in vals) + " |")
+        cells = []
+        for _, b, key in cols:
+            r = by.get((robot, op, b), {})
+            cells.append(_f(r.get(key), "{:.2f}") + (" (unstable)" if r.get(key) is not None and unstable(r) else ""))
+        lines.append(f"| {robot} | {n} | {op} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -259,14 +308,19 @@ def format_report(result):
            "vs Pinocchio's raw call in a Python loop, same run, min over repeats.  \"1 thread\": "
            "the GA with numba limited to one thread (Pinocchio's loop is single-threaded).  The second "
            "anchor, Pinocchio's batch API at 1 and 2 threads, is in the next section.", "",
-           _parallel_note(result) + " " + _load_note(result), "", "## Against Pinocchio's per-call loop", "",
+           _parallel_note(result) + " " + _load_note(result), "", *([_unstable_note(result), ""]
+                                                                     if _unstable_note(result) else []),
+           "## Against Pinocchio's per-call loop", "",
            _ratio_pivot(rows), "", *_api_section(result), "## All timings (per-call loop anchor)", "",
            format_table(rows), ""]
     s = result.get("slopes")
     if s and s["ops"] and s["n"]:
         out += [f"## Scaling: log-log slope of cost per state vs n (chains n = {s['n']}, B = {s['B']})",
                 "", "| op | GA slope | Pinocchio slope |", "|---|---|---|"]
-        out += [f"| {op} | {_f(v['ga'], '{:.2f}')} | {_f(v['pin'], '{:.2f}')} |" for op, v in s["ops"].items()]
+        out += [f"| {op} | {_f(v['ga'], '{:.2f}')}"
+                + (" (implausible: overhead or a disturbed run)"
+                   if v["ga"] is not None and v["ga"] < SLOPE_FLOOR.get(op, -1) else "")
+                + f" | {_f(v['pin'], '{:.2f}')} |" for op, v in s["ops"].items()]
         out.append("")
     m = result.get("memory")
     if m:
@@ -326,12 +380,13 @@ def plot(result, path):
     FigureCanvasAgg(fig)
     for k, op in enumerate(ops):
         ax = fig.add_subplot(nrows, cols, k + 1)
-        for B, style in zip(Bs, ("--", "-")):
+        for B, style, fill in zip(Bs, ("--", "-"), ("none", None)):    # small batch: dashed, open marks
             sel = sorted((r for r in rows if r["op"] == op and r["B"] == B), key=lambda r: r["n"])
             n = [r["n"] for r in sel]
-            ax.loglog(n, [r["ga_us_per_state"] for r in sel], "o" + style, color="C0", label=f"GA B={B}")
-            ax.loglog(n, [r["pin_us_per_call"] for r in sel], "s" + style, color="C1",
-                      label=f"Pinocchio B={B}")
+            ax.loglog(n, [r["ga_us_per_state"] for r in sel], "o" + style, color="C0", mfc=fill,
+                      label=f"GA B={B} ({'dashed' if style == '--' else 'solid'})")
+            ax.loglog(n, [r["pin_us_per_call"] for r in sel], "s" + style, color="C1", mfc=fill,
+                      label=f"Pinocchio B={B} ({'dashed' if style == '--' else 'solid'})")
         ns = sorted({r["n"] for r in rows})
         ax.set_xticks(ns, [str(n) for n in ns])
         ax.xaxis.set_minor_formatter(NullFormatter())
@@ -339,7 +394,7 @@ def plot(result, path):
         ax.set_xlabel("joints n")
         ax.set_ylabel("µs per state")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, handlelength=4)            # long enough to show the dashes
     fig.suptitle("cost per state vs n (random revolute chains), GA vs Pinocchio raw calls")
     fig.savefig(path, dpi=110)
 

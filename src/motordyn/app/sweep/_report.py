@@ -12,7 +12,7 @@ import numpy as np
 
 from motordyn import ARTICLE
 
-from motordyn.app.sweep._config import (_COLS, _PERTURBED, CONTROLLERS, DEG, FAIL_ERROR, GAINS, MAX_JOINTS, REJECT_FRACTION,
+from motordyn.app.sweep._config import (QUICK_T_FINAL, _COLS, _PERTURBED, CONTROLLERS, DEG, FAIL_ERROR, GAINS, MAX_JOINTS, REJECT_FRACTION,
                       SCENARIOS)
 
 
@@ -201,20 +201,29 @@ _CLAIMS = {1: "sliding modes more robust than PD and Bang-Bang",
            2: "super-twisting diminishes chattering", 3: "matched perturbations rejected"}
 
 
-def format_verdict(items):
+def quick(rows):
+    """Whether ``rows`` come from a short run, a smoke test: ``t_final`` ≤ 2 s, too short to settle
+    (quick mode's is :data:`QUICK_T_FINAL`)."""
+    return bool(rows) and rows[0]["t_final"] <= 2.0
+
+
+def format_verdict(items, quick=False):
     """The verdict as markdown bullets.
 
     Parameters
     ----------
     items : list of dict
         From :func:`verdict`.
+    quick : bool
+        Mark every verdict as one of a quick run (a smoke test, not a result).
 
     Returns
     -------
     str
     """
+    mark = " in quick mode (a smoke test, not a result)" if quick else ""
     return "\n".join(f"- **Claim {v['claim']} ({_CLAIMS[v['claim']]}), {v['robot']}: "
-                     f"{v['status'].upper()}.** {v['text']}" for v in items)
+                     f"{v['status'].upper()}{mark}.** {v['text']}" for v in items)
 
 
 def format_diverged(rows):
@@ -334,11 +343,11 @@ def write_outputs(rows, out_dir, stem="benchmark_controllers", note=""):
             f"counts as ∞; failed = diverged, outside the 2 % band at the end, or final error "
             f"> {FAIL_ERROR / DEG:g}°. Robots and scenarios: `motordyn.app.sweep`."
             f"\n\nGains:\n\n{gains}\n\n{note}\n\n## Rules of the verdict\n\n{RULES}")
-    if r0["t_final"] <= 2.0:
+    if quick(rows):
         head += ("\n\n**Short run** (quick mode): too short to settle, and the matched step acts "
                  "from 1 s; the verdict below is a smoke test, not a result.")
     paths["md"].write_text(f"{head}\n\n{format_table(rows)}\n\n## Verdict\n\n"
-                           f"{format_verdict(verdict(rows))}\n\n## Divergences\n\n"
+                           f"{format_verdict(verdict(rows), quick(rows))}\n\n## Divergences\n\n"
                            f"{format_diverged(rows)}\n", encoding="utf-8")
     plot(rows, paths["png"])
     return paths
