@@ -97,7 +97,16 @@ def quick_mode(exp, t_final=QUICK_T):
 
 
 def is_quick(exp):
-    """Whether ``exp`` is a quick run's (:func:`quick_mode`)."""
+    """Whether ``exp`` is a quick run's (:func:`quick_mode`).
+
+    Parameters
+    ----------
+    exp : Experiment
+
+    Returns
+    -------
+    bool
+    """
     return bool(exp.assumptions) and exp.assumptions[0].startswith(QUICK_NOTE)
 
 
