@@ -55,9 +55,14 @@ class RobotModel:
     independent_mimic : tuple of str
         Mimic joints loaded as independent joints (``mimic="independent"``).
     named_frames : FrameTable or None
-        The named frames (:mod:`motordyn.model.frames`): every URDF link, with its body and
-        its placement on it.  ``None`` (a robot built in code): one frame per body, named as
-        the body (:attr:`frame_table`).
+        The named frames (:mod:`motordyn.model.frames`): every URDF link (every MJCF body),
+        with its body and its placement on it.  ``None`` (a robot built in code): one frame per
+        body, named as the body (:attr:`frame_table`).
+    armature, damping, frictionloss : ndarray, shape (n_cols,)
+        Per velocity column of every joint (mimic joints included, in the order of
+        :attr:`columns`): rotor inertia (kg·m² or kg), viscous damping and Coulomb friction
+        as the file gives them (MJCF ``armature``, ``damping``, ``frictionloss``); zeros by
+        default.  Read and stored only: the dynamics terms do not include them yet.
     """
 
     name: str
@@ -74,6 +79,19 @@ class RobotModel:
     floating_base: bool = False
     independent_mimic: tuple = field(default=())
     named_frames: object = None
+    armature: np.ndarray = None
+    damping: np.ndarray = None
+    frictionloss: np.ndarray = None
+
+    def __post_init__(self):
+        n = sum(j.nv for j in self.joints)
+        for key in ("armature", "damping", "frictionloss"):
+            x = getattr(self, key)
+            x = np.zeros(n) if x is None else np.array(x, dtype=float).reshape(-1)
+            if len(x) != n:
+                raise ValueError(f"RobotModel.{key}: expected one value per velocity column ({n}), got {len(x)}")
+            x.setflags(write=False)
+            object.__setattr__(self, key, x)
 
     # ------------------------------------------------------------------ layout
     @property

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motordyn.model.mjcf import is_mjcf, read_mjcf
 from motordyn.model.notices import warn_model
 from motordyn.model.robot_model import RobotModel
 from motordyn.model.robots import BUILT, resolve_with_flag
@@ -49,13 +50,16 @@ def _text_file(text):
 
 
 def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=True,
-         gravity=(0.0, 0.0, -9.81), fast=None):
+         gravity=None, fast=None):
     """Load a robot's dynamics behind the one :class:`~motordyn.Dynamics` interface.
 
     Parameters
     ----------
     source : str, Path, RobotDescription or RobotModel
-        A robot name (:func:`motordyn.robots`) or a URDF path (:func:`motordyn.model.robots.resolve`);
+        A robot name (:func:`motordyn.robots`), a URDF path (:func:`motordyn.model.robots.resolve`)
+        or an MJCF path (an XML file whose root is ``<mujoco>``, read by
+        :func:`motordyn.model.mjcf.read_mjcf` for ``"ga"``, by ``pin.buildModelFromMJCF`` for
+        ``"pinocchio"`` and by MuJoCo for ``"mujoco"``);
         URDF text (a string starting with ``<``), named ``<URDF text: robot 'name'>`` in errors
         and in ``dyn.source``; a robot built in code (:mod:`motordyn.model.builder`); or a
         :class:`~motordyn.model.robot_model.RobotModel`, motordyn's own reading of a robot
@@ -80,7 +84,8 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         Refuse a body whose inertia is not positive semi-definite (default); ``False``
         loads it with a warning, and lets ``backend="pinocchio"`` load any file that
         Pinocchio's own reader loads.
-    gravity : array_like, shape (3,)
+    gravity : array_like, shape (3,), optional
+        Default ``(0, 0, -9.81)``; an MJCF file's own ``<option gravity>``.
     fast : bool, optional
         GA backend only: use the compiled kernels (:class:`~motordyn.dynamics.ga.compiled.driver.FastGADynamics`,
         needs numba: ``pip install motordyn[fast]``) or the numpy reference recursion
@@ -99,7 +104,8 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
     if isinstance(source, RobotModel):                                        # a reading, as it is
         return make(_model_spec(source, backend, options, floating_base=floating_base, mimic=mimic,
                                 strict=strict, gravity=gravity))
-    g = tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
+    given = None if gravity is None else tuple(float(x) for x in np.asarray(gravity, dtype=float).reshape(3))
+    g = (0.0, 0.0, -9.81) if given is None else given
     if isinstance(source, str) and source in BUILT:
         source = getattr(builder, BUILT[source])()
     if isinstance(source, builder.RobotDescription):                          # built in code
@@ -112,6 +118,9 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
         ff = False
     else:
         (path, ff), label = resolve_with_flag(source), str(source)
+        if is_mjcf(path):
+            return make(_mjcf_spec(path, label, backend, options, floating_base=floating_base, mimic=mimic,
+                                   gravity=given))
     add_root = bool(ff if floating_base is None else floating_base)
     try:
         model = read_urdf(path, mimic=mimic, gravity=g, floating_base=add_root, strict=strict)
@@ -130,6 +139,21 @@ def load(source, backend="ga", *, floating_base=None, mimic="couple", strict=Tru
 
 
 
+def _mjcf_spec(path, label, backend, options, *, floating_base, mimic, gravity):
+    """The :class:`~motordyn.dynamics.contract.registry.RobotSpec` of an MJCF file: motordyn's reading of it."""
+    from motordyn.dynamics.contract import registry as backends
+
+    if mimic != "couple":
+        raise ValueError(f"{label}: mimic={mimic!r}: an MJCF file's joint couplings are read as coupled "
+                         "joints only (mimic='couple')")
+    model = read_mjcf(path, gravity=gravity)
+    if floating_base is not None and bool(floating_base) != model.floating_base:
+        raise ValueError(f"{label}: floating_base={floating_base}: an MJCF file declares its own free joints "
+                         f"(this one is {'' if model.floating_base else 'not '}floating)")
+    g = tuple(float(x) for x in model.gravity)
+    return backends.RobotSpec(label, path, model, model.floating_base, g, options=options, format="mjcf")
+
+
 def _model_spec(model, backend, options, *, floating_base, mimic, strict, gravity):
     """The :class:`~motordyn.dynamics.contract.registry.RobotSpec` of a :class:`RobotModel` given to :func:`load`."""
     from motordyn.dynamics.contract import registry as backends
@@ -142,7 +166,7 @@ def _model_spec(model, backend, options, *, floating_base, mimic, strict, gravit
     given = [name for name, ok in (
         ("floating_base", floating_base is None or bool(floating_base) == model.floating_base),
         ("mimic", mimic == "couple"), ("strict", strict is True),
-        ("gravity", np.array_equal(np.asarray(gravity, dtype=float).reshape(-1), g))) if not ok]
+        ("gravity", gravity is None or np.array_equal(np.asarray(gravity, dtype=float).reshape(-1), g))) if not ok]
     if given:
         raise ValueError(f"load(RobotModel): {', '.join(given)} cannot change a RobotModel, which was "
                          f"read with options of its own (floating_base={model.floating_base}, gravity={g}); "

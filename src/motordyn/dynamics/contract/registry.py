@@ -43,6 +43,8 @@ class RobotSpec:
         A :class:`~motordyn.model.builder.RobotDescription` for robots built in code.
     options : dict
         Backend options (``fast`` for the GA backend).
+    format : {"urdf", "mjcf"}
+        What ``path`` holds.
     """
 
     source: str
@@ -52,6 +54,7 @@ class RobotSpec:
     gravity: tuple
     description: object = None
     options: dict = field(default_factory=dict)
+    format: str = "urdf"
 
     def reading(self):
         """What a backend that reads the URDF itself takes from motordyn's reading.

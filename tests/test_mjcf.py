@@ -1,0 +1,238 @@
+"""motordyn's own MJCF reader (GA backend) against MuJoCo compiled from the same file.
+
+Each fixture of ``tests/mjcf`` exercises features of the reader; for each, the body masses,
+centres and inertias of :func:`motordyn.model.mjcf.read_bodies` match MuJoCo's compiled
+``body_mass``, ``body_ipos`` and ``body_iquat``/``body_inertia``, and the GA backend's ``M(q)`` and
+bias ``τ(q, v, 0)`` match MuJoCo's ``mj_fullM`` and ``qfrc_bias`` at seeded random states.
+
+Conversion of a state (motordyn's layout, Pinocchio's, to MuJoCo's): hinge and slide coordinates
+are equal; a ball joint's quaternion ``(x, y, z, w)`` is MuJoCo's ``(w, x, y, z)``, angular
+velocity in the body frame in both; a free joint's ``q = (p, x, y, z, w)`` is MuJoCo's
+``qpos = (p, w, x, y, z)`` (motordyn's free joint frame is the world, so ``p`` is the world
+position), and ``v = (Rᵀṗ, ω)`` is MuJoCo's ``qvel = (ṗ, ω)``, ``R`` the body's rotation.  So
+``qvel = W v`` with ``W = blockdiag(R, I)`` on a free joint (and a coupled joint's column the
+multiplier times its leader's), ``qacc = W a + Ẇ v`` with ``Ẇ v = R (ω × v_lin)``, hence
+``M = Wᵀ M_mj W`` and ``τ(q, v, 0) = Wᵀ (qfrc_bias + M_mj Ẇ v)``.  MuJoCo's armature (which the
+GA terms do not include yet) is zeroed before the comparison.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import motordyn
+from motordyn.model.mjcf import MJCFError, read_bodies, read_mjcf
+from motordyn.model.notices import ModelWarning
+
+mujoco = pytest.importorskip("mujoco")
+
+HERE = Path(__file__).parent / "mjcf"
+FIXTURES = ("frames", "radian", "defaults", "include", "multijoint", "masses", "equality", "welded")
+TOL = 1e-9
+
+
+def _quat_R(q):
+    """Rotation of a quaternion ``(x, y, z, w)``."""
+    from motordyn.model._mjcf_xml import quat_matrix
+    return quat_matrix(np.r_[q[3], q[:3]])
+
+
+def to_mujoco(mj, model, q, v):
+    """``qpos``, ``W`` (qvel = W v) and ``Ẇ v`` of a motordyn state (module docstring)."""
+    qpos, W, Wdv = np.zeros(mj.nq), np.zeros((mj.nv, model.nv)), np.zeros(mj.nv)
+    for i, nm in enumerate(model.body_names):
+        jid = i                                       # the reader keeps MuJoCo's joint order
+        assert mj.joint(jid).name in (nm, "")
+        a, d = mj.jnt_qposadr[jid], mj.jnt_dofadr[jid]
+        kind, m = model.joints[i].kind, model.mimic[i]
+        if m is not None:
+            L = model.body_names.index(m.leader)
+            qpos[a] = m.multiplier * q[model.idx_q[L]] + m.offset
+            W[d, model.idx_v[L]] = m.multiplier
+            continue
+        iq, iv = model.idx_q[i], model.idx_v[i]
+        if kind == "spherical":
+            qpos[a:a + 4] = q[iq + np.array([3, 0, 1, 2])]
+            W[d:d + 3, iv:iv + 3] = np.eye(3)
+        elif kind == "floating":
+            R = _quat_R(q[iq + 3:iq + 7])
+            qpos[a:a + 7] = q[iq + np.array([0, 1, 2, 6, 3, 4, 5])]
+            W[d:d + 3, iv:iv + 3], W[d + 3:d + 6, iv + 3:iv + 6] = R, np.eye(3)
+            Wdv[d:d + 3] = R @ np.cross(v[iv + 3:iv + 6], v[iv:iv + 3])
+        else:
+            qpos[a], W[d, iv] = q[iq], 1.0
+    return qpos, W, Wdv
+
+
+def mujoco_terms(mj, model, q, v):
+    """``Wᵀ M W`` and ``Wᵀ (qfrc_bias + M Ẇ v)`` from MuJoCo (armature zeroed)."""
+    d = mujoco.MjData(mj)
+    qpos, W, Wdv = to_mujoco(mj, model, q, v)
+    d.qpos[:], d.qvel[:] = qpos, W @ v
+    mujoco.mj_forward(mj, d)
+    M = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M)                         # (MuJoCo 4: from the data's own M)
+    return W.T @ M @ W, W.T @ (d.qfrc_bias + M @ Wdv), d
+
+
+def compiled(name):
+    mj = mujoco.MjModel.from_xml_path(str(HERE / f"{name}.xml"))
+    mj.dof_armature[:] = 0.0
+    return mj
+
+
+def close(a, b, tol=TOL):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.abs(a - b).max(initial=0.0) <= tol * max(1.0, np.abs(b).max(initial=0.0))
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_bodies_match_mujoco(name):
+    """Every body's mass, centre (body frame) and inertia (body frame, about the centre), MuJoCo's order."""
+    mj = compiled(name)
+    bodies = read_bodies(HERE / f"{name}.xml")[0]
+    assert [b.name for b in bodies][:1] == ["world"] and len(bodies) == mj.nbody
+    for k, b in enumerate(bodies):
+        if mj.body(k).name:
+            assert b.name == mj.body(k).name
+        R = _quat_R(np.r_[mj.body_iquat[k][1:], mj.body_iquat[k][0]])
+        I_mj = R @ np.diag(mj.body_inertia[k]) @ R.T
+        assert close(b.mass, mj.body_mass[k]), (name, b.name, b.mass, mj.body_mass[k])
+        if b.mass > 0:
+            assert close(b.ipos, mj.body_ipos[k]), (name, b.name, b.ipos, mj.body_ipos[k])
+        assert close(b.inertia, I_mj), (name, b.name, b.inertia, I_mj)
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_terms_match_mujoco(name):
+    """``M(q)``, the bias ``τ(q, v, 0)``, the total mass and every body's placement, at seeded states."""
+    mj = compiled(name)
+    with pytest.warns(ModelWarning) if name == "defaults" else _nothing():
+        dyn = motordyn.load(HERE / f"{name}.xml", "ga", fast=False)
+    model = dyn.model
+    assert len(model.body_names) == mj.njnt
+    assert all(mj.joint(j).name in (nm, "") for j, nm in enumerate(model.body_names))
+    moving = [k for k in range(1, mj.nbody) if mj.body_weldid[k] != 0]
+    assert close(dyn.total_mass, mj.body_mass[moving].sum())
+    assert close(model.gravity, mj.opt.gravity)
+    rng = np.random.default_rng(27)
+    for s in range(4):
+        q = dyn.random_configuration(rng)
+        v = rng.standard_normal(dyn.nv)
+        M_mj, b_mj, d = mujoco_terms(mj, model, q, v)
+        assert close(dyn.mass_matrix(q), M_mj), (name, s)
+        assert close(dyn.bias(q, v), b_mj), (name, s)
+        X = dyn.frame_placements(q)
+        for k in range(mj.nbody):
+            f = dyn.frame_index(read_bodies(HERE / f"{name}.xml")[0][k].name) if s == 0 else k
+            assert close(X[f][:3, 3], d.xpos[k]) and close(X[f][:3, :3], d.xmat[k].reshape(3, 3)), (name, k)
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_reader_details():
+    """Names, joint types, limits, couplings and passive parameters as the files give them."""
+    with pytest.warns(ModelWarning, match="armature read and stored"):
+        m = read_mjcf(HERE / "defaults.xml")
+    assert m.body_names == ("root_slide", "hip", "knee", "ankle", "shoulder")
+    assert m.joint_types == ("prismatic",) + ("revolute",) * 4
+    assert np.allclose(m.lower[1:2], -np.pi / 6) and np.allclose(m.upper[3], np.pi / 6)
+    assert np.allclose(m.armature, [0.0, 0.01, 0.01, 0.05, 0.05])
+    assert np.allclose(m.damping, 0.2) and np.allclose(m.frictionloss, [0, 0.3, 0.3, 0.3, 0.3])
+    m = read_mjcf(HERE / "multijoint.xml")
+    assert m.body_names == ("root", "ball", "e1", "joint_3", "e3", "joint_5")
+    assert m.joint_types == ("floating", "spherical", "continuous", "continuous", "prismatic", "continuous")
+    assert m.floating_base and m.parent.tolist() == [-1, 0, 1, 2, 3, 0]
+    assert m.frame_names == ("world", "floor_marker", "trunk", "shoulder", "elbow", "hand", "tail")
+    assert m.frame_table.body.tolist() == [-1, -1, 0, 1, 4, 4, 5]
+    m = read_mjcf(HERE / "equality.xml")
+    assert m.joint_names == ("lead", "slide")
+    assert m.mimic[1].leader == "lead" and np.isclose(m.mimic[1].multiplier, -0.5) and np.isclose(m.mimic[1].offset, 0.1)
+    assert m.mimic[3].leader == "lead" and np.isclose(m.mimic[3].multiplier, -1.0)
+    assert np.isclose(m.mimic[3].offset, -0.2 + 2 * 0.1)
+    assert np.allclose([m.lower[0], m.upper[0]], [-np.pi / 2, np.pi / 2]) and np.isnan(m.lower[1])
+    m = read_mjcf(HERE / "radian.xml", gravity=(0, 0, -1))
+    assert np.allclose(m.gravity, [0, 0, -1]) and np.allclose([m.lower[0], m.upper[0]], [-1, 1.2])
+
+
+def test_armature_warned_once_and_stored():
+    """A nonzero armature warns (once a process), naming the file; a file without any does not."""
+    import warnings
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        read_mjcf(HERE / "frames.xml")
+    assert not [x for x in w if issubclass(x.category, ModelWarning)]
+    with pytest.warns(ModelWarning, match=r"defaults\.xml: armature"):
+        read_mjcf(HERE / "defaults.xml")
+
+
+def test_load_routes_xml_to_the_mjcf_reader():
+    """``motordyn.load(path.xml)``: the MJCF reader on backend "ga"; a URDF still goes to the URDF reader."""
+    dyn = motordyn.load(HERE / "frames.xml", fast=False)
+    assert dyn.model.source == str(HERE / "frames.xml") and dyn.nv == 5
+    assert motordyn.load("planar_2dof", fast=False).nv == 2
+
+
+# ------------------------------------------------------------------ errors
+BAD = {
+    "joint type": ('<mujoco><worldbody><body name="b"><joint name="j" type="hinj"/>'
+                   '<geom size="1"/></body></worldbody></mujoco>', r"body 'b'/joint 'j': unknown joint type 'hinj'"),
+    "number": ('<mujoco><worldbody><body name="b" pos="0 0 x"><joint/><geom size="1"/></body>'
+               '</worldbody></mujoco>', r"body 'b': attribute pos='0 0 x' is not a list of 3 numbers"),
+    "count": ('<mujoco><worldbody><body name="b" quat="1 0 0"><joint/><geom size="1"/></body>'
+              '</worldbody></mujoco>', r"body 'b': attribute quat='1 0 0' is not a list of 4 numbers"),
+    "class": ('<mujoco><worldbody><body name="b"><joint name="j" class="nope"/><geom size="1"/></body>'
+              '</worldbody></mujoco>', r"body 'b'/joint 'j': unknown default class 'nope'"),
+    "childclass": ('<mujoco><worldbody><body name="b" childclass="nope"><joint/><geom size="1"/></body>'
+                   '</worldbody></mujoco>', r"body 'b': unknown default class 'nope' \(childclass\)"),
+    "include": ('<mujoco><worldbody><include file="missing.xml"/></worldbody></mujoco>',
+                r"<include file='missing.xml'>: cannot read the included file"),
+    "mesh": ('<mujoco><asset><mesh name="m" file="m.stl"/></asset><worldbody><body name="b"><joint/>'
+             '<geom name="g" type="mesh" mesh="m"/></body></worldbody></mujoco>',
+             r"body 'b'/geom 'g': mesh geom 'm': the body's inertia would need the mesh"),
+    "polycoef": ('<mujoco><worldbody><body><joint name="a"/><geom size="1"/><body><joint name="b"/>'
+                 '<geom size="1"/></body></body></worldbody><equality><joint joint1="b" joint2="a" '
+                 'polycoef="0 1 0.5 0 0"/></equality></mujoco>', r"equality/<joint>: polycoef .* only a linear"),
+    "root": ('<robot name="r"/>', r"<robot>: root element is not <mujoco>"),
+    "xml": ('<mujoco><worldbody>', r"malformed XML"),
+    "free nested": ('<mujoco><worldbody><body name="a"><joint/><geom size="1"/><body name="b"><freejoint/>'
+                    '<geom size="1"/></body></body></worldbody></mujoco>', r"body 'b': a free joint is allowed only"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_files_name_the_file_and_element(tmp_path, case):
+    text, match = BAD[case]
+    p = tmp_path / "bad.xml"
+    p.write_text(text)
+    with pytest.raises(MJCFError, match=match) as e:
+        read_mjcf(p)
+    assert str(e.value).startswith(str(p) + ": ")
+
+
+def test_mesh_geom_is_fine_with_an_inertial(tmp_path):
+    p = tmp_path / "ok.xml"
+    p.write_text('<mujoco><worldbody><body name="b"><joint/><inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/>'
+                 '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>')
+    assert read_mjcf(p).mass.tolist() == [2.0]
+
+
+def test_include_cycle_and_errors_in_included_files(tmp_path):
+    """A cycle names the chain; an error inside an included file names that file."""
+    (tmp_path / "a.xml").write_text('<mujoco><include file="b.xml"/></mujoco>')
+    (tmp_path / "b.xml").write_text('<mujoco><include file="a.xml"/></mujoco>')
+    with pytest.raises(MJCFError, match=r"b\.xml: <include file='a.xml'>: include cycle \(a.xml → b.xml → a.xml\)"):
+        read_mjcf(tmp_path / "a.xml")
+    (tmp_path / "main.xml").write_text('<mujoco><worldbody><include file="part.xml"/></worldbody></mujoco>')
+    (tmp_path / "part.xml").write_text('<mujoco><body name="p"><joint type="screw"/></body></mujoco>')
+    with pytest.raises(MJCFError, match=r"part\.xml: body 'p'/joint \(unnamed\): unknown joint type 'screw'"):
+        read_mjcf(tmp_path / "main.xml")
