@@ -40,18 +40,30 @@ def _quat_R(q):
     return quat_matrix(np.r_[q[3], q[:3]])
 
 
+def couplings(mj):
+    """MuJoCo's joint equalities ``{joint1: (joint2, c0, c1)}`` (linear ones, as compiled)."""
+    out = {}
+    for e in range(mj.neq):
+        if mj.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT:
+            out[int(mj.eq_obj1id[e])] = (int(mj.eq_obj2id[e]), *mj.eq_data[e][:2])
+    return out
+
+
 def to_mujoco(mj, model, q, v):
-    """``qpos``, ``W`` (qvel = W v) and ``Ẇ v`` of a motordyn state (module docstring)."""
+    """``qpos``, ``W`` (qvel = W v) and ``Ẇ v`` of a motordyn state (module docstring).
+
+    A follower joint's ``qpos`` and ``W`` row come from MuJoCo's own compiled coupling
+    (``eq_data``), not from the reader's, so that a misread ``polycoef`` shows.
+    """
     qpos, W, Wdv = np.zeros(mj.nq), np.zeros((mj.nv, model.nv)), np.zeros(mj.nv)
+    follow = couplings(mj)
+    assert set(follow) == {i for i, m in enumerate(model.mimic) if m is not None}
     for i, nm in enumerate(model.body_names):
         jid = i                                       # the reader keeps MuJoCo's joint order
         assert mj.joint(jid).name in (nm, "")
         a, d = mj.jnt_qposadr[jid], mj.jnt_dofadr[jid]
-        kind, m = model.joints[i].kind, model.mimic[i]
-        if m is not None:
-            L = model.body_names.index(m.leader)
-            qpos[a] = m.multiplier * q[model.idx_q[L]] + m.offset
-            W[d, model.idx_v[L]] = m.multiplier
+        kind = model.joints[i].kind
+        if jid in follow:
             continue
         iq, iv = model.idx_q[i], model.idx_v[i]
         if kind == "spherical":
@@ -64,6 +76,14 @@ def to_mujoco(mj, model, q, v):
             Wdv[d:d + 3] = R @ np.cross(v[iv + 3:iv + 6], v[iv:iv + 3])
         else:
             qpos[a], W[d, iv] = q[iq], 1.0
+    done = set(range(mj.njnt)) - set(follow)
+    while len(done) < mj.njnt:                        # chains: a leader before its followers
+        for j1, (j2, c0, c1) in follow.items():
+            if j2 in done and j1 not in done:
+                a1, a2 = mj.jnt_qposadr[j1], mj.jnt_qposadr[j2]
+                qpos[a1] = c0 + c1 * qpos[a2]
+                W[mj.jnt_dofadr[j1]] = c1 * W[mj.jnt_dofadr[j2]]
+                done.add(j1)
     return qpos, W, Wdv
 
 
@@ -92,8 +112,13 @@ def close(a, b, tol=TOL):
 @pytest.mark.parametrize("name", FIXTURES)
 def test_bodies_match_mujoco(name):
     """Every body's mass, centre (body frame) and inertia (body frame, about the centre), MuJoCo's order."""
-    mj = compiled(name)
-    bodies = read_bodies(HERE / f"{name}.xml")[0]
+    _check_bodies(HERE / f"{name}.xml")
+
+
+def _check_bodies(path):
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    name = path.stem
+    bodies = read_bodies(path)[0]
     assert [b.name for b in bodies][:1] == ["world"] and len(bodies) == mj.nbody
     for k, b in enumerate(bodies):
         if mj.body(k).name:
@@ -236,3 +261,71 @@ def test_include_cycle_and_errors_in_included_files(tmp_path):
     (tmp_path / "part.xml").write_text('<mujoco><body name="p"><joint type="screw"/></body></mujoco>')
     with pytest.raises(MJCFError, match=r"part\.xml: body 'p'/joint \(unnamed\): unknown joint type 'screw'"):
         read_mjcf(tmp_path / "main.xml")
+
+
+@pytest.mark.parametrize("name", [f for f in FIXTURES if f != "multijoint"])
+def test_mujoco_backend_reads_mjcf_and_agrees(name):
+    """``load(path.xml, "mujoco")`` compiles the file with MuJoCo; its terms agree with the GA reading."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        ga, mj = (motordyn.load(HERE / f"{name}.xml", b, fast=False) if b == "ga" else
+                  motordyn.load(HERE / f"{name}.xml", b) for b in ("ga", "mujoco"))
+    rng = np.random.default_rng(3)
+    q, v = ga.random_configuration(rng, 3), rng.standard_normal((3, ga.nv))
+    assert close(mj.mass_matrix(q), ga.mass_matrix(q)) and close(mj.bias(q, v), ga.bias(q, v))
+
+
+def test_backends_refuse_what_they_do_not_map(tmp_path):
+    """A body with several joints: MuJoCo's backend and Pinocchio's (a composite joint) refuse it, saying why;
+    so does Pinocchio's backend where Pinocchio's reading has other joints than the file."""
+    with pytest.raises(ValueError, match="several joints on one body"):
+        motordyn.load(HERE / "multijoint.xml", "mujoco")
+    p = tmp_path / "two.xml"
+    p.write_text('<mujoco><worldbody><body name="b"><joint name="x" axis="1 0 0"/><joint name="y" axis="0 1 0"/>'
+                 '<geom size="0.1"/></body></worldbody></mujoco>')
+    assert motordyn.load(p, "ga", fast=False).nv == 2
+    with pytest.raises(ValueError, match="composite joint"):
+        motordyn.load(p, "pinocchio")
+    with pytest.raises(ValueError, match=r"joint names differ from Pinocchio's: \['j1', 'j2'\]"):
+        motordyn.load(HERE / "include.xml", "pinocchio")         # Pinocchio 4.1 drops the nested include
+
+
+@pytest.mark.parametrize("name", ["equality", "welded"])
+def test_pinocchio_backend_reads_mjcf(name):
+    """``load(path.xml, "pinocchio")`` is ``pin.buildModelFromMJCF``; on these files it agrees with the GA reading
+    (on others it does not yet: see the report of issue 27)."""
+    ga, pn = motordyn.load(HERE / f"{name}.xml", "ga", fast=False), motordyn.load(HERE / f"{name}.xml", "pinocchio")
+    rng = np.random.default_rng(4)
+    q, v = ga.random_configuration(rng, 3), rng.standard_normal((3, ga.nv))
+    assert close(pn.mass_matrix(q), ga.mass_matrix(q)) and close(pn.bias(q, v), ga.bias(q, v))
+
+
+def test_missing_xml_and_routing(tmp_path):
+    """A missing ``.xml`` is an MJCF error; a ``<mujoco>`` file after an XML declaration and a comment is MJCF."""
+    from motordyn.model.mjcf import is_mjcf
+    with pytest.raises(MJCFError, match=r"nope\.xml: cannot read file: no such MJCF file"):
+        motordyn.load(str(tmp_path / "nope.xml"))
+    p = tmp_path / "m.xml"
+    p.write_text('<?xml version="1.0"?>\n<!-- a <robot> comment -->\n<mujoco model="m"><worldbody><body name="b">'
+                 '<joint/><geom size="0.1"/></body></worldbody></mujoco>')
+    assert is_mjcf(p) and not is_mjcf(Path(motordyn.model.robots.URDF_DIR) / "planar_2dof.urdf")
+    assert motordyn.load(p, fast=False).model.name == "m"
+    with pytest.raises(ValueError, match="declares its own free joints"):
+        motordyn.load(p, floating_base=True)
+
+
+def test_inertiafromgeom_false_and_group_range(tmp_path):
+    """``inertiafromgeom="false"``: geoms never count (the bounded mass sits at the body's pos, as MuJoCo
+    puts it); ``inertiagrouprange``: geoms of other groups do not count."""
+    p = tmp_path / "nogeom.xml"
+    p.write_text('<mujoco><compiler inertiafromgeom="false" boundmass="0.1" boundinertia="0.01"/><worldbody>'
+                 '<body name="a" pos="0.1 0.2 0.3"><joint/><geom size="0.2"/><body name="b" pos="0.3 0 0">'
+                 '<joint/><inertial pos="0.1 0 0" mass="1" diaginertia="0.1 0.2 0.3"/></body></body>'
+                 '</worldbody></mujoco>')
+    _check_bodies(p)
+    p = tmp_path / "groups.xml"
+    p.write_text('<mujoco><compiler inertiagrouprange="1 2"/><worldbody><body name="a"><joint/>'
+                 '<geom size="0.2" group="3"/><geom type="box" size="0.1 0.2 0.3" pos="0.1 0 0" group="1"/>'
+                 '</body></worldbody></mujoco>')
+    _check_bodies(p)

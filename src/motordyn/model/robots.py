@@ -100,7 +100,10 @@ def resolve_with_flag(source):
     if s in BUNDLED:
         return URDF_DIR / f"{s}.urdf", False
     p = Path(s)
-    if p.suffix.lower() == ".urdf" or p.exists():
+    if p.suffix.lower() in (".urdf", ".xml") or p.exists():
+        if not p.is_file() and p.suffix.lower() == ".xml":
+            from motordyn.model.mjcf import MJCFError
+            raise MJCFError(f"{s}: cannot read file: no such MJCF file")
         if not p.is_file():
             from motordyn.model.urdf import URDFError
             raise URDFError(f"{s}: cannot read file: no such URDF file")

@@ -10,7 +10,7 @@ try:
 except ImportError:                                # pragma: no cover - the optional extra
     mujoco = None
 
-__all__ = ["COMPILER", "urdf_for_mujoco", "compile_urdf"]
+__all__ = ["COMPILER", "urdf_for_mujoco", "compile_urdf", "compile_mjcf"]
 
 #: the compiler settings of the import (the ``<mujoco><compiler/></mujoco>`` extension element)
 COMPILER = {"fusestatic": "false", "discardvisual": "true", "inertiafromgeom": "false",
@@ -69,13 +69,7 @@ def compile_urdf(text, source, gravity, floating_base):
         if len(tops) != 1:
             raise ValueError(f"{source}: floating_base needs one root body, MuJoCo found {len(tops)}")
         tops[0].add_freejoint(name="root_joint")
-    for j in spec.joints:                          # (some are vectors in MuJoCo 4: zero them in shape)
-        for attr in ("armature", "damping", "frictionloss", "stiffness"):
-            setattr(j, attr, np.zeros_like(getattr(j, attr)) if np.ndim(getattr(j, attr)) else 0.0)
-    spec.option.gravity = np.asarray(gravity, dtype=float)
-    D = mujoco.mjtDisableBit
-    spec.option.disableflags = int(D.mjDSBL_CONSTRAINT | D.mjDSBL_CONTACT | D.mjDSBL_SPRING
-                                   | D.mjDSBL_DAMPER | D.mjDSBL_ACTUATION)
+    _rigid_body_only(spec, gravity)
     before = {b.name: (b.mass, _principal(b)) for b in spec.bodies if b.name != "world"}
     try:
         model = spec.compile()
@@ -83,6 +77,44 @@ def compile_urdf(text, source, gravity, floating_base):
         lines = [x.strip() for x in str(e).splitlines() if x.strip() and "fused" not in x]
         raise ValueError(f"{source}: MuJoCo refuses the file: {'; '.join(lines)}".replace("Error: ", "")) from None
     return model, _changes(model, before)
+
+
+def _rigid_body_only(spec, gravity):
+    """Joint armature, damping, frictionloss and stiffness zeroed; constraints, contacts, springs,
+    dampers and actuation disabled; gravity set: the rigid-body terms of the file alone."""
+    for j in spec.joints:                          # (some are vectors in MuJoCo 4: zero them in shape)
+        for attr in ("armature", "damping", "frictionloss", "stiffness"):
+            setattr(j, attr, np.zeros_like(getattr(j, attr)) if np.ndim(getattr(j, attr)) else 0.0)
+    spec.option.gravity = np.asarray(gravity, dtype=float)
+    D = mujoco.mjtDisableBit
+    spec.option.disableflags = int(D.mjDSBL_CONSTRAINT | D.mjDSBL_CONTACT | D.mjDSBL_SPRING
+                                   | D.mjDSBL_DAMPER | D.mjDSBL_ACTUATION)
+
+
+def compile_mjcf(path, source, gravity):
+    """MuJoCo's own reading of an MJCF file (``MjSpec.from_file``), its rigid-body terms alone.
+
+    The file is compiled as it is (its compiler settings, its inertias), with the joint settings
+    zeroed and the extras disabled as for a URDF (:func:`compile_urdf`), and gravity given.
+
+    Parameters
+    ----------
+    path : str or Path
+    source : str
+        Named in errors.
+    gravity : array_like, shape (3,)
+
+    Returns
+    -------
+    mujoco.MjModel
+    """
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+        _rigid_body_only(spec, gravity)
+        return spec.compile()
+    except ValueError as e:
+        lines = [x.strip() for x in str(e).splitlines() if x.strip()]
+        raise ValueError(f"{source}: MuJoCo refuses the file: {'; '.join(lines)}".replace("Error: ", "")) from None
 
 
 def _principal(body):

@@ -73,14 +73,14 @@ import numpy as np
 
 from motordyn.dynamics.contract.base import Dynamics
 from motordyn.dynamics.backends.mujoco_frames import MujocoCentroidal, MujocoFrames, frame_bodies
-from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute
+from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute, Spherical
 
 try:
     import mujoco
 except ImportError:                                # pragma: no cover - the optional extra
     mujoco = None
 
-from motordyn.dynamics.backends._mujoco_import import COMPILER, compile_urdf, urdf_for_mujoco  # noqa: F401
+from motordyn.dynamics.backends._mujoco_import import COMPILER, compile_mjcf, compile_urdf, urdf_for_mujoco  # noqa: F401
 
 __all__ = ["MujocoDynamics", "COMPILER", "make", "urdf_for_mujoco"]
 
@@ -134,7 +134,8 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         names = [model.joint(j).name for j in range(model.njnt)]
         bodies = [int(model.jnt_bodyid[j]) for j in range(model.njnt)]
         if len(set(bodies)) != len(bodies):
-            raise ValueError(f"{source}: MuJoCo put several joints on one body (a URDF planar joint?); "
+            raise ValueError(f"{source}: MuJoCo put several joints on one body (an MJCF body with several "
+                             "joints, or a URDF planar joint); "
                              "not mapped to motordyn's joints")
         if joint_names is None:
             joint_names = [nm for nm in names if nm not in mimic]
@@ -151,7 +152,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
             t, lim = T(int(model.jnt_type[j])), model.jnt_range[j] if model.jnt_limited[j] else (None, None)
             lim = dict(lower=lim[0], upper=lim[1])
             kind = {T.mjJNT_HINGE: Revolute(**lim) if model.jnt_limited[j] else Continuous(),
-                    T.mjJNT_SLIDE: Prismatic(**lim), T.mjJNT_FREE: Floating()}.get(t)
+                    T.mjJNT_SLIDE: Prismatic(**lim), T.mjJNT_FREE: Floating(), T.mjJNT_BALL: Spherical()}.get(t)
             if kind is None:
                 raise ValueError(f"{source}: MuJoCo joint {nm!r} of type {t.name} is not mapped")
             joints.append((kind, iq, iv))
@@ -218,6 +219,9 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
                 src[a:a + 7] = iq + np.array([0, 1, 2, 6, 3, 4, 5])
                 G[d:d + 6, iv:iv + 6] = np.eye(6)
                 self._free.append((iq, iv, d))
+            elif m.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:   # (x y z w) → (w x y z); ω in the body frame
+                src[a:a + 4] = iq + np.array([3, 0, 1, 2])
+                G[d:d + 3, iv:iv + 3] = np.eye(3)
             else:
                 src[a], mu[a], off[a] = iq, k, o
                 G[d, iv] = k
@@ -454,4 +458,10 @@ def make(spec):
     _require()
     if spec.path is None:
         raise ValueError(f"backend 'mujoco' reads URDF files; {spec.source!r} is built in code")
+    if spec.format == "mjcf":                          # MuJoCo's own reading of its own format
+        _require()
+        r = spec.reading()
+        model = compile_mjcf(spec.path, spec.source, spec.gravity)
+        return MujocoDynamics(model, r["joint_names"], mimic=r["mimic"], body_names=r["body_names"],
+                              source=spec.source)
     return MujocoDynamics.from_urdf(spec.path, frame_names=spec.frame_names, **spec.reading())
