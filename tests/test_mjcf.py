@@ -36,7 +36,7 @@ TOL = 1e-9
 
 def _quat_R(q):
     """Rotation of a quaternion ``(x, y, z, w)``."""
-    from motordyn.model._mjcf_xml import quat_matrix
+    from motordyn.model._mjcf_rotations import quat_matrix
     return quat_matrix(np.r_[q[3], q[:3]])
 
 
@@ -274,6 +274,7 @@ def test_mujoco_backend_reads_mjcf_and_agrees(name):
     rng = np.random.default_rng(3)
     q, v = ga.random_configuration(rng, 3), rng.standard_normal((3, ga.nv))
     assert close(mj.mass_matrix(q), ga.mass_matrix(q)) and close(mj.bias(q, v), ga.bias(q, v))
+    assert mj.frame_names == ga.frame_names and close(mj.frame_placements(q), ga.frame_placements(q))
 
 
 def test_backends_refuse_what_they_do_not_map(tmp_path):

@@ -26,7 +26,19 @@ _REFUSED = ("frame", "attach", "replicate", "composite", "flexcomp")
 
 @dataclass
 class MJCFJoint:
-    """One MJCF joint: type, anchor and axis in its body's frame, limits and passive parameters."""
+    """One MJCF joint: type, anchor and axis in its body's frame, limits and passive parameters.
+
+    Parameters
+    ----------
+    name : str
+    kind : {"hinge", "slide", "ball", "free"}
+    pos, axis : ndarray, shape (3,)
+        Anchor and (unit) axis in the body frame.
+    limits : (float, float)
+        In radians or metres; ``nan`` where not limited.
+    armature, damping, frictionloss : ndarray, shape (nv,)
+        One per degree of freedom of the joint.
+    """
 
     name: str
     kind: str

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motordyn.model._mjcf_xml import z_to_matrix
+from motordyn.model._mjcf_rotations import z_to_matrix
 
 __all__ = ["geom_inertia", "SHAPES"]
 

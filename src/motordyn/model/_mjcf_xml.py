@@ -15,6 +15,8 @@ from defusedxml import ElementTree as _DET
 from defusedxml.common import DefusedXmlException
 from xml.etree.ElementTree import ParseError
 
+from motordyn.model._mjcf_rotations import _axis_angle, euler_matrix, quat_matrix, z_to_matrix
+
 __all__ = ["MJCFError", "Compiler", "MJCFDocument", "euler_matrix", "quat_matrix", "z_to_matrix"]
 
 #: a number as MuJoCo's parser accepts it (C ``strtod``: decimal, optional exponent; also nan/inf, refused later)
@@ -25,73 +27,6 @@ DEFAULTED = ("joint", "geom")
 
 class MJCFError(ValueError):
     """An MJCF file that cannot be read: names the file, the element and the reason."""
-
-
-def quat_matrix(q):
-    """Rotation matrix of a quaternion ``(w, x, y, z)`` (MJCF's order), normalized first.
-
-    Parameters
-    ----------
-    q : array_like, shape (4,)
-
-    Returns
-    -------
-    ndarray, shape (3, 3)
-    """
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def _axis_angle(axis, angle):
-    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-def euler_matrix(angles, seq):
-    """MJCF ``euler`` rotation: the three turns of ``seq``, each about its axis.
-
-    A lowercase letter turns about the axis of the frame turned so far (intrinsic: the matrix
-    multiplies on the right); an uppercase letter about the fixed parent axis (extrinsic: on the
-    left), as MuJoCo's ``eulerseq``.
-
-    Parameters
-    ----------
-    angles : array_like, shape (3,)
-        In radians.
-    seq : str
-        Three letters of ``xyzXYZ``.
-
-    Returns
-    -------
-    ndarray, shape (3, 3)
-    """
-    R = np.eye(3)
-    for ch, ang in zip(seq, angles):
-        Ri = _axis_angle(np.eye(3)["xyz".index(ch.lower())], ang)
-        R = R @ Ri if ch.islower() else Ri @ R
-    return R
-
-
-def z_to_matrix(v):
-    """The smallest rotation taking ``z`` to the direction ``v`` (MuJoCo's ``zaxis`` and ``fromto``).
-
-    Parameters
-    ----------
-    v : array_like, shape (3,)
-
-    Returns
-    -------
-    ndarray, shape (3, 3)
-    """
-    v = np.asarray(v, dtype=float) / np.linalg.norm(v)
-    axis = np.cross([0.0, 0.0, 1.0], v)
-    s = np.linalg.norm(axis)
-    if s < 1e-10:
-        return np.eye(3) if v[2] > 0 else _axis_angle([1.0, 0.0, 0.0], np.pi)
-    return _axis_angle(axis / s, np.arctan2(s, v[2]))
 
 
 class Compiler:
@@ -115,7 +50,14 @@ class Compiler:
         self.inertiagrouprange = (0, 5)
 
     def read(self, doc, el):
-        """Update from one ``<compiler>`` element (later ones override earlier ones, as MuJoCo)."""
+        """Update from one ``<compiler>`` element (later ones override earlier ones, as MuJoCo).
+
+        Parameters
+        ----------
+        doc : MJCFDocument
+            For errors.
+        el : Element
+        """
         where = "<compiler>"
         a = doc.keyword(el, "angle", where, ("degree", "radian"))
         if a is not None:
@@ -138,7 +80,17 @@ class Compiler:
             self.inertiagrouprange = (int(lo), int(hi))
 
     def angle(self, x):
-        """An angle of the file in radians."""
+        """An angle of the file in radians.
+
+        Parameters
+        ----------
+        x : float or array_like
+            In the file's unit (``angle``).
+
+        Returns
+        -------
+        ndarray
+        """
         return np.deg2rad(x) if self.degree else np.asarray(x, dtype=float)
 
 
@@ -173,14 +125,50 @@ class MJCFDocument:
 
     # ------------------------------------------------------------------ errors and attributes
     def file_of(self, el):
-        """The file an element was read from."""
+        """The file an element was read from.
+
+        Parameters
+        ----------
+        el : Element
+
+        Returns
+        -------
+        Path
+            The included file it came from, else the main file.
+        """
         return self._file.get(el, self.path)
 
     def fail(self, el, where, why):
-        """Raise :class:`MJCFError` ``"<file>: <where>: <why>"``, the file ``el`` came from."""
+        """Raise :class:`MJCFError` ``"<file>: <where>: <why>"``, the file ``el`` came from.
+
+        Parameters
+        ----------
+        el : Element or None
+        where : str
+            The element, as the message names it.
+        why : str
+
+        Raises
+        ------
+        MJCFError
+        """
         raise MJCFError(f"{self.file_of(el) if el is not None else self.path}: {where}: {why}")
 
     def keyword(self, el, key, where, allowed):
+        """A keyword attribute, checked against ``allowed``.
+
+        Parameters
+        ----------
+        el : Element
+        key : str
+        where : str
+        allowed : tuple of str
+
+        Returns
+        -------
+        str or None
+            ``None`` if the attribute is absent.
+        """
         v = el.get(key)
         if v is not None and v not in allowed:
             self.fail(el, where, f"{key}={v!r}: expected one of {', '.join(allowed)}")
@@ -189,8 +177,20 @@ class MJCFDocument:
     def floats(self, el, key, where, count, default=None, attrs=None):
         """``count`` numbers of attribute ``key`` (``count=None``: any number of them).
 
-        ``attrs`` (a dict) replaces the element's own attributes (defaults resolved).  A
-        missing attribute takes ``default`` (required if ``None``).
+        Parameters
+        ----------
+        el : Element
+        key : str
+        where : str
+        count : int or None
+        default : array_like, optional
+            The value of a missing attribute; without it the attribute is required.
+        attrs : dict, optional
+            Replaces the element's own attributes (defaults resolved).
+
+        Returns
+        -------
+        ndarray
         """
         text = (el.attrib if attrs is None else attrs).get(key)
         if text is None:
@@ -281,7 +281,20 @@ class MJCFDocument:
             self._default_class(sub, cls)
 
     def attributes(self, el, where, childclass):
-        """The element's attributes over those of its class (its own ``class``, else ``childclass``)."""
+        """The element's attributes over those of its class (its own ``class``, else ``childclass``).
+
+        Parameters
+        ----------
+        el : Element
+            A ``<joint>`` or ``<geom>``.
+        where : str
+        childclass : str or None
+            The nearest enclosing body's ``childclass``.
+
+        Returns
+        -------
+        dict
+        """
         name = el.get("class", childclass or "main")
         if name not in self.classes:
             self.fail(el, where, f"unknown default class {name!r}")
@@ -291,7 +304,19 @@ class MJCFDocument:
 
     # ------------------------------------------------------------------ frames
     def orientation(self, el, where, attrs=None):
-        """Rotation of an element's ``quat``, ``axisangle``, ``euler``, ``xyaxes`` or ``zaxis`` (identity if none)."""
+        """Rotation of an element's ``quat``, ``axisangle``, ``euler``, ``xyaxes`` or ``zaxis`` (identity if none).
+
+        Parameters
+        ----------
+        el : Element
+        where : str
+        attrs : dict, optional
+            The attributes to read (defaults resolved); the element's own by default.
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+        """
         a = el.attrib if attrs is None else attrs
         given = [k for k in ("quat", "axisangle", "euler", "xyaxes", "zaxis") if k in a]
         if len(given) > 1:
@@ -325,7 +350,18 @@ class MJCFDocument:
         return z_to_matrix(v)
 
     def placement(self, el, where, attrs=None):
-        """Homogeneous 4x4 matrix of an element's ``pos`` and orientation."""
+        """Homogeneous 4x4 matrix of an element's ``pos`` and orientation.
+
+        Parameters
+        ----------
+        el : Element
+        where : str
+        attrs : dict, optional
+
+        Returns
+        -------
+        ndarray, shape (4, 4)
+        """
         H = np.eye(4)
         H[:3, :3] = self.orientation(el, where, attrs)
         H[:3, 3] = self.floats(el, "pos", where, 3, (0.0, 0.0, 0.0), attrs=attrs)

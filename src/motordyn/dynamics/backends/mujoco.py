@@ -462,6 +462,9 @@ def make(spec):
         _require()
         r = spec.reading()
         model = compile_mjcf(spec.path, spec.source, spec.gravity)
+        names = spec.frame_names                       # the file's bodies, if MuJoCo knows them all by name
+        if names is not None and any(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) < 0 for n in names):
+            names = None
         return MujocoDynamics(model, r["joint_names"], mimic=r["mimic"], body_names=r["body_names"],
-                              source=spec.source)
+                              source=spec.source, frame_names=names)
     return MujocoDynamics.from_urdf(spec.path, frame_names=spec.frame_names, **spec.reading())

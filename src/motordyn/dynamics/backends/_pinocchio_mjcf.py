@@ -1,0 +1,46 @@
+"""Pinocchio's MJCF reading for :mod:`motordyn.dynamics.backends.pinocchio` (``pin.buildModelFromMJCF``)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["from_mjcf"]
+
+
+def from_mjcf(spec, cls):
+    """Pinocchio's own MJCF reading (``pin.buildModelFromMJCF``) of ``spec.path``.
+
+    Only the joint order and couplings come from motordyn's reading.  Pinocchio's armature is
+    zeroed (the rigid-body terms leave it out, as in every backend), gravity is the reading's,
+    and a free joint of a top-level body is placed at the world origin, so that its ``q`` is the
+    body's world placement, as in motordyn's reading and in MuJoCo's ``qpos``.  A body with
+    several joints (Pinocchio makes one composite joint of them) is refused.
+
+    Parameters
+    ----------
+    spec : RobotSpec
+    cls : type
+        :class:`~motordyn.dynamics.backends.pinocchio.PinocchioDynamics` (passed in: no import cycle).
+
+    Returns
+    -------
+    PinocchioDynamics
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = pin.buildModelFromMJCF(str(spec.path))
+    for i in range(1, model.njoints):
+        name = model.joints[i].shortname()
+        if name == "JointModelComposite":
+            raise ValueError(f"{spec.source}: joint {model.names[i]!r}: Pinocchio makes a body with several "
+                             "joints one composite joint, which the pinocchio backend does not map yet")
+        if name == "JointModelFreeFlyer" and model.parents[i] == 0:
+            model.jointPlacements[i] = pin.SE3.Identity()
+    model.armature[:] = 0.0
+    model.gravity.linear = np.asarray(spec.gravity, dtype=float)
+    r = spec.reading()
+    return cls(model, r["joint_names"], mimic=r["mimic"], body_names=r["body_names"],
+               source=spec.source)
