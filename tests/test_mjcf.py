@@ -244,11 +244,16 @@ def test_bad_files_name_the_file_and_element(tmp_path, case):
     assert str(e.value).startswith(str(p) + ": ")
 
 
-def test_mesh_geom_is_fine_with_an_inertial(tmp_path):
+def test_mesh_geom_is_fine_with_an_inertial_or_on_a_static_body(tmp_path):
+    """A mesh geom is refused only where a moving body's inertia (or settotalmass) would need it."""
     p = tmp_path / "ok.xml"
-    p.write_text('<mujoco><worldbody><body name="b"><joint/><inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/>'
-                 '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>')
+    p.write_text('<mujoco><worldbody><body name="base"><geom type="mesh" mesh="m"/><body name="b"><joint/>'
+                 '<inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/><geom type="mesh" mesh="m"/></body></body>'
+                 '</worldbody></mujoco>')
     assert read_mjcf(p).mass.tolist() == [2.0]
+    p.write_text(p.read_text().replace("<mujoco>", '<mujoco><compiler settotalmass="3"/>'))
+    with pytest.raises(MJCFError, match=r"<compiler settotalmass>: the total mass needs the mass of body 'base'"):
+        read_mjcf(p)
 
 
 def test_include_cycle_and_errors_in_included_files(tmp_path):

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from motordyn.model._mjcf_inertia import geom_inertia
+from motordyn.model._mjcf_inertia import SHAPES, geom_inertia
 from motordyn.model._mjcf_xml import MJCFDocument
 from motordyn.model.notices import warn_model
 
@@ -111,14 +111,14 @@ def read_bodies(path):
             if child.tag == "joint" or child.tag == "freejoint":
                 doc.fail(child, f"worldbody/<{child.tag}>", "the world body cannot have joints")
         for el in wb.findall("body"):
-            _body(doc, el, 0, np.eye(4), None, bodies, names, 1)
+            _body(doc, el, 0, np.eye(4), None, bodies, names, 1, True)
     _unnamed(bodies, names)
     _bounds(doc, bodies)
     return bodies, _couplings(doc, bodies), gravity, doc
 
 
-def _body(doc, el, parent, oMp, childclass, bodies, names, depth):
-    """One body and, depth first, its children (MuJoCo's body order)."""
+def _body(doc, el, parent, oMp, childclass, bodies, names, depth, static):
+    """One body and, depth first, its children (MuJoCo's body order); ``static``: no joint above it."""
     k = len(bodies)
     name = el.get("name")
     where = f"body '{name}'" if name else f"body #{k} (unnamed)"
@@ -146,9 +146,10 @@ def _body(doc, el, parent, oMp, childclass, bodies, names, depth):
         home = oMp @ doc.placement(el, where)
     b = MJCFBody(name, parent, home, joints)
     bodies.append(b)
-    _inertia(doc, el, where, childclass, b)
+    static = static and not joints
+    _inertia(doc, el, where, childclass, b, static)
     for c in el.findall("body"):
-        _body(doc, c, k, home, childclass, bodies, names, depth + 1)
+        _body(doc, c, k, home, childclass, bodies, names, depth + 1, static)
 
 
 def _joint(doc, el, where, childclass, names):
@@ -198,8 +199,13 @@ def _joint(doc, el, where, childclass, names):
     return MJCFJoint(name, kind, pos, axis, limits, **extra)
 
 
-def _inertia(doc, el, where, childclass, b):
-    """The body's mass, centre and inertia: its ``<inertial>``, or its geoms (``inertiafromgeom``)."""
+def _inertia(doc, el, where, childclass, b, static):
+    """The body's mass, centre and inertia: its ``<inertial>``, or its geoms (``inertiafromgeom``).
+
+    A body welded to the world (``static``) whose inertia would need a geom not read here (a
+    mesh, a plane, a shell) gets ``nan``: it plays no part in the dynamics (and ``settotalmass``
+    then refuses the file).
+    """
     mode = doc.compiler.inertiafromgeom
     inertial = el.find("inertial")
     if inertial is not None and mode != "true":
@@ -234,6 +240,10 @@ def _inertia(doc, el, where, childclass, b):
         group = int(doc.floats(g, "group", gw, 1, (0.0,), attrs=a)[0])
         if not lo <= group <= hi:
             continue
+        unread = a.get("type", "sphere") not in SHAPES or a.get("shellinertia", "false") == "true"
+        if unread and static:
+            b.mass, b.ipos, b.inertia = np.nan, np.full(3, np.nan), np.full((3, 3), np.nan)
+            return
         if a.get("type", "sphere") == "mesh":
             doc.fail(g, gw, f"mesh geom {a.get('mesh', '')!r}: the body's inertia would need the mesh, "
                      "which motordyn does not read yet; give the body an <inertial>")
@@ -256,11 +266,17 @@ def _bounds(doc, bodies):
     """``boundmass`` and ``boundinertia`` on every body but the world, then ``settotalmass``."""
     cp = doc.compiler
     for b in bodies[1:]:
+        if np.isnan(b.mass):
+            continue
         b.mass = max(b.mass, cp.boundmass)
         if cp.boundinertia > 0:
             ev, V = np.linalg.eigh(b.inertia)
             b.inertia = V @ np.diag(np.maximum(ev, cp.boundinertia)) @ V.T
     if cp.settotalmass > 0:
+        unknown = [b.name for b in bodies[1:] if np.isnan(b.mass)]
+        if unknown:
+            doc.fail(None, "<compiler settotalmass>", f"the total mass needs the mass of body '{unknown[0]}', "
+                     "whose inertia needs a geom motordyn does not read yet (a mesh?)")
         total = sum(b.mass for b in bodies[1:])
         if total > 0:
             s = cp.settotalmass / total
