@@ -134,9 +134,8 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         names = [model.joint(j).name for j in range(model.njnt)]
         bodies = [int(model.jnt_bodyid[j]) for j in range(model.njnt)]
         if len(set(bodies)) != len(bodies):
-            raise ValueError(f"{source}: MuJoCo put several joints on one body (an MJCF body with several "
-                             "joints, or a URDF planar joint); "
-                             "not mapped to motordyn's joints")
+            raise ValueError(f"{source}: MuJoCo put several joints on one body (a URDF planar joint, or an "
+                             "MJCF body with several joints); not mapped to motordyn's joints")
         if joint_names is None:
             joint_names = [nm for nm in names if nm not in mimic]
         if body_names is None:
