@@ -136,6 +136,10 @@ def _body(doc, el, parent, oMp, childclass, bodies, names, depth, static):
     for j in el:
         if j.tag in ("joint", "freejoint"):
             joints.append(_joint(doc, j, where, childclass, names))
+    for i, a in enumerate(joints):
+        if a.kind == "ball" and any(b.kind in ("ball", "hinge") for b in joints[i + 1:]):
+            doc.fail(el, where, f"ball joint '{a.name or '(unnamed)'}' followed by a rotation in the same body "
+                     "(MuJoCo refuses it)")
     if any(j.kind == "free" for j in joints):
         if len(joints) > 1:
             doc.fail(el, where, "a free joint must be the body's only joint")
@@ -226,6 +230,9 @@ def _inertia(doc, el, where, childclass, b, static):
         ev = np.linalg.eigvalsh(I)
         if ev[0] < -1e-12 * max(1.0, abs(ev[-1])):
             doc.fail(inertial, iw, f"inertia is not positive semi-definite (eigenvalues {ev.tolist()})")
+        if ev[0] + ev[1] < ev[2] - 1e-15:             # MuJoCo's rule (mjMINVAL); balanceinertia is not read
+            doc.fail(inertial, iw, f"principal moments {ev.tolist()} break the triangle inequality "
+                     "A + B >= C (MuJoCo refuses them too)")
         b.ipos, b.inertia = H[:3, 3], H[:3, :3] @ I @ H[:3, :3].T
         return
     if mode == "false":
