@@ -431,3 +431,22 @@ def test_random_trees_match_mujoco(tmp_path, seed):
         v = rng.standard_normal(dyn.nv)
         M_mj, b_mj, _ = mujoco_terms(mj, model, q, v)
         assert close(dyn.mass_matrix(q), M_mj, 1e-9) and close(dyn.bias(q, v), b_mj, 1e-9), p.read_text()
+
+
+@pytest.mark.parametrize("name", ["frames", "defaults", "equality", "include"])
+def test_every_term_agrees_with_the_mujoco_backend(name):
+    """The cross-check of every term (placements, Jacobians, frames, CoM, energies, ...) between the GA
+    reading and the mujoco backend on the same MJCF file."""
+    import warnings
+    from motordyn.analysis.crosscheck import compare_backends
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelWarning)
+        r = compare_backends(HERE / f"{name}.xml", ("ga", "mujoco"), states=3, fast=False)
+    bad = [(x.term, x.errors) for x in r.rows if not x.passed]
+    assert not bad and len(r.rows) >= 30, bad
+
+
+def test_ga_backend_on_mjcf_conforms():
+    """The contract's checks on an MJCF robot with a free joint, a ball joint and a body of three joints."""
+    from motordyn.dynamics.contract.conformance import check_backend
+    assert check_backend(motordyn.load(HERE / "multijoint.xml", fast=False)) == []

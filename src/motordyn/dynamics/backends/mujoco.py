@@ -48,7 +48,9 @@ Mimic joints
 Terms
     ``τ`` from ``mj_rne`` (``flg_acc=1``), ``g`` from ``mj_rne`` at rest, ``M`` from
     ``mj_makeM`` + ``mj_fullM``; the bias, forward dynamics (Cholesky on that ``M``), momenta
-    and the Hamiltonian come from the base class.  Placements from ``xpos``/``xmat``; world
+    and the Hamiltonian come from the base class.  A body's placement is its joint's frame:
+    the joint's anchor ``xpos + xmat · jnt_pos`` (the joint's ``pos``, which MJCF may set and a
+    URDF import leaves at the body origin) with the body's axes ``xmat``; named frames are the bodies' ``xpos``/``xmat``; world
     twists (angular first, at the world origin) from ``mj_jacBody``
     (:meth:`MujocoDynamics.jacobians`); body momenta and per-body energies from MuJoCo's
     compiled masses, ``xipos`` and principal inertias, a motordyn body being the MuJoCo bodies
@@ -165,6 +167,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         if self.cspace.euclidean:                    # C by polarization (exact; ``_coriolis``)
             self.capabilities = type(self).capabilities | {"coriolis"}
         self._bid = np.array([model.jnt_bodyid[jid[nm]] for nm in self.body_names], dtype=int)
+        self._jnt = np.array([jid[nm] for nm in self.body_names], dtype=int)   # a body's frame: its joint's anchor
         self._build_maps(jid, layout, mimic)
 
     @classmethod
@@ -359,7 +362,9 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         def f(d):
             out = np.zeros((self.n_bodies + nb, 4, 4))
             out[:self.n_bodies, :3, :3] = d.xmat[self._bid].reshape(-1, 3, 3)
-            out[:self.n_bodies, :3, 3], out[:self.n_bodies, 3, 3] = d.xpos[self._bid], 1.0
+            out[:self.n_bodies, :3, 3] = d.xpos[self._bid] + np.einsum(    # the joint's anchor (URDF: xpos)
+                "bij,bj->bi", out[:self.n_bodies, :3, :3], m.jnt_pos[self._jnt])
+            out[:self.n_bodies, 3, 3] = 1.0
             R = d.ximat.reshape(-1, 3, 3)
             out[self.n_bodies:, :3, :3] = np.einsum("bij,bj,bkj->bik", R, m.body_inertia, R)
             out[self.n_bodies:, :3, 3] = d.xipos
