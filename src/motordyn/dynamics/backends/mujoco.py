@@ -48,7 +48,9 @@ Mimic joints
 Terms
     ``τ`` from ``mj_rne`` (``flg_acc=1``), ``g`` from ``mj_rne`` at rest, ``M`` from
     ``mj_makeM`` + ``mj_fullM``; the bias, forward dynamics (Cholesky on that ``M``), momenta
-    and the Hamiltonian come from the base class.  Placements from ``xpos``/``xmat``; world
+    and the Hamiltonian come from the base class.  A body's placement is its joint's frame:
+    the joint's anchor ``xpos + xmat · jnt_pos`` (the joint's ``pos``, which MJCF may set and a
+    URDF import leaves at the body origin) with the body's axes ``xmat``; named frames are the bodies' ``xpos``/``xmat``; world
     twists (angular first, at the world origin) from ``mj_jacBody``
     (:meth:`MujocoDynamics.jacobians`); body momenta and per-body energies from MuJoCo's
     compiled masses, ``xipos`` and principal inertias, a motordyn body being the MuJoCo bodies
@@ -73,14 +75,14 @@ import numpy as np
 
 from motordyn.dynamics.contract.base import Dynamics
 from motordyn.dynamics.backends.mujoco_frames import MujocoCentroidal, MujocoFrames, frame_bodies
-from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute
+from motordyn.model.joints import Continuous, Floating, Prismatic, Revolute, Spherical
 
 try:
     import mujoco
 except ImportError:                                # pragma: no cover - the optional extra
     mujoco = None
 
-from motordyn.dynamics.backends._mujoco_import import COMPILER, compile_urdf, urdf_for_mujoco  # noqa: F401
+from motordyn.dynamics.backends._mujoco_import import COMPILER, compile_mjcf, compile_urdf, urdf_for_mujoco  # noqa: F401
 
 __all__ = ["MujocoDynamics", "COMPILER", "make", "urdf_for_mujoco"]
 
@@ -134,8 +136,8 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         names = [model.joint(j).name for j in range(model.njnt)]
         bodies = [int(model.jnt_bodyid[j]) for j in range(model.njnt)]
         if len(set(bodies)) != len(bodies):
-            raise ValueError(f"{source}: MuJoCo put several joints on one body (a URDF planar joint?); "
-                             "not mapped to motordyn's joints")
+            raise ValueError(f"{source}: MuJoCo put several joints on one body (a URDF planar joint, or an "
+                             "MJCF body with several joints); not mapped to motordyn's joints")
         if joint_names is None:
             joint_names = [nm for nm in names if nm not in mimic]
         if body_names is None:
@@ -151,7 +153,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
             t, lim = T(int(model.jnt_type[j])), model.jnt_range[j] if model.jnt_limited[j] else (None, None)
             lim = dict(lower=lim[0], upper=lim[1])
             kind = {T.mjJNT_HINGE: Revolute(**lim) if model.jnt_limited[j] else Continuous(),
-                    T.mjJNT_SLIDE: Prismatic(**lim), T.mjJNT_FREE: Floating()}.get(t)
+                    T.mjJNT_SLIDE: Prismatic(**lim), T.mjJNT_FREE: Floating(), T.mjJNT_BALL: Spherical()}.get(t)
             if kind is None:
                 raise ValueError(f"{source}: MuJoCo joint {nm!r} of type {t.name} is not mapped")
             joints.append((kind, iq, iv))
@@ -165,6 +167,7 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         if self.cspace.euclidean:                    # C by polarization (exact; ``_coriolis``)
             self.capabilities = type(self).capabilities | {"coriolis"}
         self._bid = np.array([model.jnt_bodyid[jid[nm]] for nm in self.body_names], dtype=int)
+        self._jnt = np.array([jid[nm] for nm in self.body_names], dtype=int)   # a body's frame: its joint's anchor
         self._build_maps(jid, layout, mimic)
 
     @classmethod
@@ -218,6 +221,9 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
                 src[a:a + 7] = iq + np.array([0, 1, 2, 6, 3, 4, 5])
                 G[d:d + 6, iv:iv + 6] = np.eye(6)
                 self._free.append((iq, iv, d))
+            elif m.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:   # (x y z w) → (w x y z); ω in the body frame
+                src[a:a + 4] = iq + np.array([3, 0, 1, 2])
+                G[d:d + 3, iv:iv + 3] = np.eye(3)
             else:
                 src[a], mu[a], off[a] = iq, k, o
                 G[d, iv] = k
@@ -356,7 +362,9 @@ class MujocoDynamics(MujocoFrames, MujocoCentroidal, Dynamics):
         def f(d):
             out = np.zeros((self.n_bodies + nb, 4, 4))
             out[:self.n_bodies, :3, :3] = d.xmat[self._bid].reshape(-1, 3, 3)
-            out[:self.n_bodies, :3, 3], out[:self.n_bodies, 3, 3] = d.xpos[self._bid], 1.0
+            out[:self.n_bodies, :3, 3] = d.xpos[self._bid] + np.einsum(    # the joint's anchor (URDF: xpos)
+                "bij,bj->bi", out[:self.n_bodies, :3, :3], m.jnt_pos[self._jnt])
+            out[:self.n_bodies, 3, 3] = 1.0
             R = d.ximat.reshape(-1, 3, 3)
             out[self.n_bodies:, :3, :3] = np.einsum("bij,bj,bkj->bik", R, m.body_inertia, R)
             out[self.n_bodies:, :3, 3] = d.xipos
@@ -454,4 +462,13 @@ def make(spec):
     _require()
     if spec.path is None:
         raise ValueError(f"backend 'mujoco' reads URDF files; {spec.source!r} is built in code")
+    if spec.format == "mjcf":                          # MuJoCo's own reading of its own format
+        _require()
+        r = spec.reading()
+        model = compile_mjcf(spec.path, spec.source, spec.gravity)
+        names = spec.frame_names                       # the file's bodies, if MuJoCo knows them all by name
+        if names is not None and any(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) < 0 for n in names):
+            names = None
+        return MujocoDynamics(model, r["joint_names"], mimic=r["mimic"], body_names=r["body_names"],
+                              source=spec.source, frame_names=names)
     return MujocoDynamics.from_urdf(spec.path, frame_names=spec.frame_names, **spec.reading())

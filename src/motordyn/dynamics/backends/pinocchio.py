@@ -479,4 +479,8 @@ def make(spec):
         d = spec.description
         return PinocchioDynamics(d.pinocchio_model(spec.gravity), source=f"<builder {d.name}>")
     source = None if spec.model is None else spec.model.source          # as motordyn's reading names it
+    if spec.format == "mjcf":
+        from motordyn.dynamics.backends._pinocchio_mjcf import from_mjcf
+        return from_mjcf(spec, PinocchioDynamics)
     return PinocchioDynamics.from_urdf(spec.path, source=source, frame_names=spec.frame_names, **spec.reading())
+

@@ -1,0 +1,160 @@
+"""MJCF reader for the GA backend, independent of MuJoCo and Pinocchio.
+
+Reads MuJoCo's XML format (``<mujoco>``) through defusedxml: ``<include>``, ``<compiler>``
+(angle, eulerseq, inertiafromgeom, settotalmass, boundmass, boundinertia, autolimits),
+``<default>`` classes and ``childclass``, ``<option gravity>``, the bodies of ``<worldbody>``
+with their frames, ``<inertial>`` or the geoms' inertia, their joints (hinge, slide, ball, free,
+``<freejoint>``, several in one body) and linear ``<equality><joint>`` couplings, and builds a
+:class:`~motordyn.model.robot_model.RobotModel` (``docs/conventions.md``, "MJCF").
+
+The reading is one pass: :func:`read_bodies` parses the file into a list of :class:`MJCFBody`
+(MuJoCo's bodies, in MuJoCo's order, with their compiled masses and inertias), and
+:func:`read_mjcf` builds the robot from that list.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from motordyn import algebra as ga
+from motordyn.model._mjcf_bodies import MJCFBody, MJCFJoint, read_bodies
+from motordyn.model._mjcf_xml import MJCFError
+from motordyn.model.frames import FrameTable
+from motordyn.model.joints import Continuous, Floating, Mimic, Prismatic, Revolute, Spherical
+from motordyn.model.notices import warn_model
+from motordyn.model.robot_model import RobotModel
+
+__all__ = ["MJCFError", "MJCFBody", "MJCFJoint", "read_bodies", "read_mjcf", "is_mjcf"]
+
+def is_mjcf(path):
+    """Whether ``path`` is an XML file whose root element is ``<mujoco>`` (read from its head).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    bool
+    """
+    import re
+
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    head = re.sub(rb"^\xef\xbb\xbf", b"", head)
+    head = re.sub(rb"<\?.*?\?>|<!--.*?-->|<!DOCTYPE[^>]*>", b"", head, flags=re.S)
+    return re.match(rb"\s*<mujoco[\s>/]", head) is not None
+
+
+class _Adapter:
+    """What :func:`motordyn.model.urdf._resolve_mimic` needs of a reader: the path and ``fail``."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def fail(self, where, why):
+        raise MJCFError(f"{self.path}: {where}: {why}")
+
+
+def read_mjcf(path, *, gravity=None):
+    """Read an MJCF file into a :class:`~motordyn.model.robot_model.RobotModel`.
+
+    Each MJCF joint is a body of the model, in document order (MuJoCo's): a body with several
+    joints is a chain of massless bodies, one per joint, each anchored at its joint's ``pos``
+    in the body frame, the last carrying the body's inertia.  A body without joints is welded
+    to its parent (its inertia merged, as a URDF fixed link).  Every MJCF body, the world
+    included, is a named frame.
+
+    Parameters
+    ----------
+    path : str or Path
+    gravity : array_like, shape (3,), optional
+        Overrides the file's ``<option gravity>`` (default ``0 0 -9.81``).
+
+    Returns
+    -------
+    RobotModel
+
+    Raises
+    ------
+    MJCFError
+        Malformed XML; a missing or cyclic include; an unknown joint type or default class; a
+        missing attribute or a non-number; a repeated name; a negative mass or an inertia that
+        is not positive semi-definite; a mesh geom the inertia would need; a nonlinear coupling.
+    """
+    path = Path(path)
+    bodies, couplings, g, doc = read_bodies(path)
+    if gravity is not None:
+        g = np.asarray(gravity, dtype=float).reshape(3)
+    rows, own, N = [], {0: -1}, []                 # rows: (joint, parent row, world frame 4x4)
+    for k, b in enumerate(bodies[1:], start=1):
+        up = own[b.parent]
+        for j in b.joints:
+            H = b.home.copy()
+            H[:3, 3] = b.home[:3, :3] @ j.pos + b.home[:3, 3]
+            rows.append((j, up, H))
+            N.append(np.zeros((6, 6)))
+            up = len(rows) - 1
+        own[k] = up
+        if up >= 0 and b.mass > 0:
+            R = b.home[:3, :3]
+            N[up] = N[up] + ga.inertia(b.mass, R @ b.ipos + b.home[:3, 3], R @ b.inertia @ R.T)
+    names = tuple(r[0].name for r in rows)
+    mim = {f: Mimic(l, mu, off) for f, l, off, mu in couplings}
+    mim = _resolve(path, rows, mim)
+    for nm, m in mim.items():
+        if m.leader not in names:
+            raise MJCFError(f"{path}: joint '{nm}': leader joint '{m.leader}' is not a joint of the tree")
+    home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
+    Ns = np.array(N).reshape(-1, 6, 6)
+    mass = Ns[:, 3, 3]
+    safe = np.where(mass > 0, mass, 1.0)
+    com = np.stack([Ns[:, 2, 4], Ns[:, 0, 5], Ns[:, 1, 3]], axis=-1) / safe[:, None]
+    inertia_com = Ns[:, :3, :3] - ga.inertia(mass, com, np.zeros((len(rows), 3, 3)))[:, :3, :3]
+    per_col = {key: np.concatenate([getattr(r[0], key) for r in rows] + [np.zeros(0)])
+               for key in ("armature", "damping", "frictionloss")}
+    arm = [r[0].name for r in rows if np.any(r[0].armature)]
+    if arm:
+        warn_model(f"{path}: armature read and stored (RobotModel.armature) but not yet included in the "
+                   f"dynamics terms: joints {', '.join(repr(a) for a in arm)}")
+    frames = _frames(bodies, own, home)
+    return RobotModel(
+        name=doc.root.get("model", path.stem), source=str(path), body_names=names,
+        joints=tuple(_joint_object(r[0]) for r in rows), mimic=tuple(mim.get(nm) for nm in names),
+        parent=np.array([r[1] for r in rows], dtype=int), frames=ga.from_matrix(home),
+        mass=mass, com=com, inertia_com=inertia_com, gravity=g,
+        floating_base=any(r[0].kind == "free" for r in rows), named_frames=frames, **per_col)
+
+
+def _resolve(path, rows, mim):
+    """Coupling chains resolved to a leader with a coordinate (the URDF reader's rule)."""
+    from motordyn.model.urdf import _resolve_mimic
+
+    kind = {"hinge": "revolute", "slide": "prismatic", "ball": "spherical", "free": "floating"}
+    js = [dict(name=r[0].name, kind=kind[r[0].kind], mimic=mim.get(r[0].name)) for r in rows]
+    _resolve_mimic(_Adapter(path), js)
+    return {j["name"]: j["mimic"] for j in js if j["mimic"] is not None}
+
+
+def _joint_object(j):
+    if j.kind == "hinge":
+        return Continuous(j.axis) if np.isnan(j.limits[0]) else Revolute(j.axis, *j.limits)
+    if j.kind == "slide":
+        return Prismatic(j.axis, *j.limits) if not np.isnan(j.limits[0]) else Prismatic(j.axis)
+    return Spherical() if j.kind == "ball" else Floating()
+
+
+def _frames(bodies, own, home):
+    """Every MJCF body a named frame, on the model body of its last joint (or of its welded ancestor)."""
+    names, on, P = [], [], []
+    for k, b in enumerate(bodies):
+        i = own[k]
+        names.append(b.name)
+        on.append(i)
+        P.append(b.home if i < 0 else np.linalg.solve(home[i], b.home))
+    return FrameTable(tuple(names), np.array(on, dtype=int), ga.from_matrix(np.array(P).reshape(-1, 4, 4)))
