@@ -259,7 +259,7 @@ def test_import_motordyn_loads_only_the_core():
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
         assert r.returncode == 0, r.stderr
         bad, dt = ast.literal_eval(r.stdout.strip().splitlines()[-1])
-        assert bad == [], f"import motordyn loaded {bad}"
+        assert bad == [], f"import motordyn loaded {len(bad)} modules of the application or matplotlib: {bad[:8]}"
         best = dt if best is None else min(best, dt)
     assert best <= 0.5, f"import motordyn took {best:.3f} s (goal: at most 0.5 s)"
 
