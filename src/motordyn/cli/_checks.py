@@ -92,6 +92,7 @@ def check_size(source, states):
     """Refuse, before any work, a ``check`` larger than the memory available (:class:`CannotRun`)."""
     from motordyn.model import builder
     from motordyn.model.robots import BUILT, resolve_with_flag
+    from motordyn.model.mjcf import is_mjcf, read_mjcf
     from motordyn.model.urdf import read_urdf
 
     with warnings.catch_warnings():
@@ -100,7 +101,7 @@ def check_size(source, states):
             n = getattr(builder, BUILT[str(source)])().robot_model().nv
         else:
             path, ff = resolve_with_flag(source)
-            n = read_urdf(path, floating_base=ff).nv
+            n = (read_mjcf(path) if is_mjcf(path) else read_urdf(path, floating_base=ff)).nv
     need, have = check_bytes(n, states), _available_memory()
     if have is not None and need > have:
         data = check_bytes(n, 0)
