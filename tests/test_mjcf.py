@@ -299,13 +299,13 @@ def test_backends_refuse_what_they_do_not_map(tmp_path):
     with pytest.raises(ValueError, match="composite joint"):
         motordyn.load(p, "pinocchio")
     with pytest.raises(ValueError, match=r"joint names differ from Pinocchio's: \['j1', 'j2'\]"):
-        motordyn.load(HERE / "include.xml", "pinocchio")         # Pinocchio 4.1 drops the nested include
+        motordyn.load(HERE / "include.xml", "pinocchio")         # Pinocchio does not expand <include>
 
 
 @pytest.mark.parametrize("name", ["equality", "welded"])
 def test_pinocchio_backend_reads_mjcf(name):
     """``load(path.xml, "pinocchio")`` is ``pin.buildModelFromMJCF``; on these files it agrees with the GA reading
-    (on others it does not yet: see the report of issue 27)."""
+    (on others it does not: docs/conventions.md, "Where Pinocchio's MJCF reading differs from MuJoCo's")."""
     ga, pn = motordyn.load(HERE / f"{name}.xml", "ga", fast=False), motordyn.load(HERE / f"{name}.xml", "pinocchio")
     rng = np.random.default_rng(4)
     q, v = ga.random_configuration(rng, 3), rng.standard_normal((3, ga.nv))
