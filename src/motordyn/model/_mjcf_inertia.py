@@ -99,4 +99,7 @@ def geom_inertia(doc, el, where, attrs):
         m = doc.floats(el, "density", where, 1, (1000.0,), attrs=attrs)[0] * V
     if m < 0:
         doc.fail(el, where, f"negative mass {m}")
-    return m, c, R @ np.diag(m * unit) @ R.T
+    I = R @ np.diag(m * unit) @ R.T
+    if not (np.isfinite(m) and np.all(np.isfinite(I))):
+        doc.fail(el, where, f"mass {m:g} or inertia is not finite (overflow from size {size.tolist()})")
+    return m, c, I

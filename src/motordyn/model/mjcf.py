@@ -104,6 +104,10 @@ def read_mjcf(path, *, gravity=None):
         if up >= 0 and b.mass > 0:
             R = b.home[:3, :3]
             N[up] = N[up] + ga.inertia(b.mass, R @ b.ipos + b.home[:3, 3], R @ b.inertia @ R.T)
+    for (j, _, H), n in zip(rows, N):            # huge finite numbers in the file can overflow here
+        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(n))):
+            raise MJCFError(f"{path}: joint '{j.name}': its placement or the inertia it carries is not finite "
+                            "(overflow from a huge number in the file)")
     names = tuple(r[0].name for r in rows)
     mim = {f: Mimic(l, mu, off) for f, l, off, mu in couplings}
     mim = _resolve(path, rows, mim)
