@@ -232,6 +232,19 @@ def test_inertia_matches_pinocchio_and_kinetic_energy():
         close(0.5 * s @ N @ s, 0.5 * m * vc @ vc + 0.5 * s[:3] @ Ic @ s[:3])
 
 
+def test_inertia_parts_inverts_inertia():
+    """``(m, c, I_c)`` back from ``N``, a batch at once; a massless map has its centre at the origin."""
+    rng = np.random.default_rng(13)
+    parts = [body(rng) for _ in range(16)]
+    m, c, Ic = (np.array(x) for x in zip(*parts))
+    m2, c2, Ic2 = ga.inertia_parts(inertia(m, c, Ic))
+    close(m2, m)
+    close(c2, c)
+    close(Ic2, Ic)
+    z = ga.inertia_parts(np.zeros((6, 6)))
+    assert z[0] == 0 and np.array_equal(z[1], np.zeros(3)) and np.array_equal(z[2], np.zeros((3, 3)))
+
+
 # 7. Eq. 22 erratum --------------------------------------------------------------------------
 
 def test_eq22_as_printed_fails_gyroscopic_term():

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["bracket", "cobracket", "pair", "skew", "inertia", "inertia_inverse"]
+__all__ = ["bracket", "cobracket", "pair", "skew", "inertia", "inertia_parts", "inertia_inverse"]
 
 
 def bracket(a, b):
@@ -113,6 +113,29 @@ def inertia(mass, com, inertia_com):
     N[..., 3:, :3] = -m * cx
     N[..., 3:, 3:] = m * np.eye(3)
     return N
+
+
+def inertia_parts(N):
+    """``(mass, com, inertia_com)`` of inertia maps: the inverse of :func:`inertia`.
+
+    A massless map (``m = 0``) has its centre of mass at the origin.
+
+    Parameters
+    ----------
+    N : array_like, shape (..., 6, 6)
+
+    Returns
+    -------
+    mass : ndarray, shape (...)
+    com : ndarray, shape (..., 3)
+    inertia_com : ndarray, shape (..., 3, 3)
+    """
+    N = np.asarray(N, dtype=float)
+    mass = N[..., 3, 3]
+    safe = np.where(mass > 0, mass, 1.0)
+    com = np.stack([N[..., 2, 4], N[..., 0, 5], N[..., 1, 3]], axis=-1) / safe[..., None]
+    cx = skew(com)
+    return mass, com, N[..., :3, :3] + mass[..., None, None] * cx @ cx
 
 
 def inertia_inverse(N):

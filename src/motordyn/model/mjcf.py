@@ -116,10 +116,7 @@ def read_mjcf(path, *, gravity=None):
             raise MJCFError(f"{path}: joint '{nm}': leader joint '{m.leader}' is not a joint of the tree")
     home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
     Ns = np.array(N).reshape(-1, 6, 6)
-    mass = Ns[:, 3, 3]
-    safe = np.where(mass > 0, mass, 1.0)
-    com = np.stack([Ns[:, 2, 4], Ns[:, 0, 5], Ns[:, 1, 3]], axis=-1) / safe[:, None]
-    inertia_com = Ns[:, :3, :3] - ga.inertia(mass, com, np.zeros((len(rows), 3, 3)))[:, :3, :3]
+    mass, com, inertia_com = ga.inertia_parts(Ns)
     per_col = {key: np.concatenate([getattr(r[0], key) for r in rows] + [np.zeros(0)])
                for key in ("armature", "damping", "frictionloss")}
     arm = [r[0].name for r in rows if np.any(r[0].armature)]

@@ -263,10 +263,7 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
             rd.fail(f"joint '{nm}'/mimic", f"leader joint '{m.leader}' is not a moving joint of the tree")
     home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
     N = np.array(body_N).reshape(-1, 6, 6)
-    mass = N[:, 3, 3]
-    safe = np.where(mass > 0, mass, 1.0)
-    com = np.stack([N[:, 2, 4], N[:, 0, 5], N[:, 1, 3]], axis=-1) / safe[:, None]
-    inertia_com = N[:, :3, :3] - ga.inertia(mass, com, np.zeros((len(rows), 3, 3)))[:, :3, :3]
+    mass, com, inertia_com = ga.inertia_parts(N)
     return RobotModel(
         name=name, source=str(rd.path), body_names=body_names,
         joints=tuple(_joint_object(r[0]) for r in rows), mimic=mim,
