@@ -3,12 +3,30 @@
 import contextlib
 import io
 import os
+from pathlib import Path
 
 import pytest
 
 # The tests check the compiled kernels, so they compile at their first call and wait, in this
 # process and in every process it starts (tests/test_background.py checks the background mode)
 os.environ.setdefault("MOTORDYN_COMPILE", "foreground")
+
+#: node ids marked slow here rather than in their modules (tests/slow_tests.txt: the fast set's slowest)
+SLOW = tuple(line.strip() for line in (Path(__file__).parent / "slow_tests.txt").read_text().splitlines()
+             if line.strip() and not line.startswith("#"))
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark :data:`SLOW` slow; a listed id missing from a collected module is an error (a stale list)."""
+    ids = {item.nodeid: item for item in items}
+    files = {item.nodeid.split("::")[0] for item in items}
+    stale = [s for s in SLOW if s.split("::")[0] in files and s not in ids
+             and not config.getoption("keyword") and not config.getoption("markexpr")]
+    if stale and all("::" not in a for a in config.args):
+        raise pytest.UsageError("tests/slow_tests.txt names tests that do not exist: " + ", ".join(stale))
+    for s in SLOW:
+        if s in ids:
+            ids[s].add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")
