@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from motordyn import algebra as ga
+
 __all__ = ["quat_matrix", "euler_matrix", "z_to_matrix"]
 
 
@@ -20,9 +22,7 @@ def quat_matrix(q):
     ndarray, shape (3, 3)
     """
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return ga.rotation_matrix(np.array([w, -x, -y, -z, 0.0, 0.0, 0.0, 0.0]))   # the rotor of (w, x, y, z)
 
 
 def _axis_angle(axis, angle):
