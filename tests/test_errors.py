@@ -311,3 +311,17 @@ def test_refused_any_is_the_diagonal_rule(size):
         diag = np.tile(rng.uniform(0.5, 2.0, 2), (size, 1))
         diag[rng.integers(size)] = row
         assert refused_any(diag) == bool(diagonal_rule(diag[:, 0], diag[:, 1]).any()), row
+
+
+def test_the_rule_is_one_function_numpy_and_compiled_alike():
+    """solve.refused (the rule), its array form diagonal_rule, and its jitted copy in compiled code
+    give the same verdict on every edge row."""
+    from motordyn.dynamics.contract.solve import MAX_CONDITION, diagonal_rule, refused
+    rows = np.array(RULE_ROWS)
+    verdicts = [refused(lo, hi) for lo, hi in RULE_ROWS]
+    assert verdicts == diagonal_rule(rows[:, 0], rows[:, 1]).tolist()
+    assert True in verdicts and False in verdicts
+    pytest.importorskip("numba")
+    from motordyn.dynamics.ga.compiled.singular import refused as compiled
+    assert compiled.py_func is refused                                   # the same function, jitted
+    assert [compiled(lo, hi, MAX_CONDITION) for lo, hi in RULE_ROWS] == verdicts

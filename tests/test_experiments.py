@@ -14,7 +14,7 @@ from motordyn.control.references import Constant
 
 DEG = math.pi / 180
 SHORT = 0.2                                    # s: every short run
-KEYS = {"experiment", "backend", "model_backend", "t_final", "dt", "diverged", "status", "metrics",
+KEYS = {"experiment", "backend", "model_backend", "t_final", "dt", "passive", "diverged", "status", "metrics",
         "units"}
 METRICS = {"final_error", "rms_error", "max_error", "settling_time", "overshoot",
            "control_effort", "chattering", "max_abs_u"}

@@ -246,6 +246,44 @@ def test_bad_files_name_the_file_and_element(tmp_path, case):
     assert str(e.value).startswith(str(p) + ": ")
 
 
+#: files on the edge of what MuJoCo accepts: a moving body must weigh (mass and principal inertias at least
+#: mjMINVAL, or a welded child that does), and a geom is checked even where the body's inertia ignores it
+VERDICTS = {
+    "jointed, massless": '<body name="a"><joint name="j"/></body>',
+    "jointed, massless, welded child weighs": '<body><joint/><body pos="1 0 0"><geom size="0.1"/></body></body>',
+    "jointed, massless, jointed child weighs": '<body><joint type="slide"/><body><joint/><geom size="0.1" pos="1 0 0"/>'
+                                               '</body></body>',
+    "jointed, massless welded leaf": '<body><joint/><geom size="0.1"/><body pos="1 0 0"/></body>',
+    "zero inertial": '<body><joint/><inertial pos="0 0 0" mass="0" diaginertia="0 0 0"/></body>',
+    "flat inertial": '<body><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 0"/></body>',
+    "massless, bounded": '<body><joint/></body>',
+    "bad geom beside an inertial": '<body><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
+                                   '<geom type="box" size="0 0 0"/></body>',
+    "good geom beside an inertial": '<body><joint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
+                                    '<geom size="0.1"/></body>',
+}
+
+
+@pytest.mark.parametrize("case", sorted(VERDICTS))
+def test_the_reader_accepts_what_mujoco_accepts(tmp_path, case):
+    mujoco = pytest.importorskip("mujoco")
+    compiler = '<compiler boundmass="0.1" boundinertia="0.01"/>' if "bounded" in case else ""
+    p = tmp_path / "edge.xml"
+    p.write_text(f"<mujoco>{compiler}<worldbody>{VERDICTS[case]}</worldbody></mujoco>")
+    try:
+        mujoco.MjModel.from_xml_path(str(p))
+        theirs = None
+    except ValueError as e:
+        theirs = str(e)
+    try:
+        read_mjcf(p)
+        ours = None
+    except MJCFError as e:
+        ours = str(e)
+        assert ours.startswith(f"{p}: body ")                          # names the file and the body
+    assert (ours is None) == (theirs is None), (ours, theirs)
+
+
 def test_an_unread_geom_is_fine_with_an_inertial_or_on_a_static_body(tmp_path):
     """A geom whose inertia motordyn does not compute (a height field) is refused only where a moving body's
     inertia (or settotalmass) would need it."""

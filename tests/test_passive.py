@@ -116,3 +116,21 @@ def test_friction_stops_a_slow_joint(tmp_path):
     free = simulate(dyn, Passive(dyn), q0=np.zeros(2), v0=np.array([0.2, 0.0]), t_final=1.0, dt=1e-3,
                     integrator="rk4")
     assert abs(free.v[-1, 0, 0]) > 0.05                            # without friction it keeps moving
+
+
+def test_cli_simulate_passive_switch(tmp_path, capsys):
+    """``motordyn simulate ROBOT --passive``: the damped run ends with less energy than the free one
+    (the same file, the same start), and the JSON says which it was."""
+    import json
+
+    from motordyn import cli
+
+    path = damped(tmp_path, damping=(2.0, 1.0), friction=(0.0, 0.0))
+    for flag in ((), ("--passive",)):
+        code = cli.main(["simulate", str(path), "--controller", "passive", "--q0", "1.0,0.5", "--t-final", "0.5",
+                         "--backend", "ga", "--save", str(tmp_path / f"run{len(flag)}.npz"), "--json", *flag])
+        assert code == 0
+        assert json.loads(capsys.readouterr().out)["passive"] is bool(flag)
+    free, damp = (np.load(tmp_path / f"run{k}.npz") for k in (0, 1))
+    assert abs(free["H"][-1, 0] - free["H"][0, 0]) < 1e-2 * abs(free["H"][0, 0])   # free: conserved (Euler)
+    assert damp["H"][-1, 0] < free["H"][-1, 0] - 0.1 * abs(free["H"][0, 0])         # damped: it lost energy

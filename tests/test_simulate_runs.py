@@ -12,6 +12,7 @@ import motordyn
 from motordyn.control import controllers as C
 from motordyn.app import presets as E
 from motordyn.control import references as R
+from motordyn.control import records
 from motordyn.control import simulate as S
 from motordyn.control.simulate import SimulationDiverged, SymplecticNotConverged, simulate
 
@@ -127,13 +128,13 @@ def test_a_stopped_batch_records_its_last_state(arm):
 def test_a_trace_too_large_is_refused_before_running(arm, monkeypatch):
     with pytest.raises(ValueError, match=r"record_every, record_dt: recording 5000000001 samples .* 633 GiB"):
         simulate(arm, pd(arm), [0.1, 0.2], t_final=5.0, dt=1e-9, progress=False)
-    monkeypatch.setattr(S, "MAX_RECORD_BYTES", S.record_bytes(101, 1, 2))
+    monkeypatch.setattr(records, "MAX_RECORD_BYTES", S.record_bytes(101, 1, 2))
     with pytest.raises(ValueError, match="record every 3 steps") as err:
         simulate(arm, pd(arm), [0.1, 0.2], t_final=0.2, progress=False)
     every = int(re.search(r"record every (\d+) steps", str(err.value)).group(1))
     tr = simulate(arm, pd(arm), [0.1, 0.2], t_final=0.2, record_every=every, progress=False)
     assert len(tr.t) == 68 and tr.t[-1] == pytest.approx(0.2)
-    assert S.record_bytes(len(tr.t), 1, 2) <= S.MAX_RECORD_BYTES
+    assert S.record_bytes(len(tr.t), 1, 2) <= records.MAX_RECORD_BYTES
 
 
 # ---------------------------------------------------------------------- bad arguments

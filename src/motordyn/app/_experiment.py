@@ -137,7 +137,7 @@ class Experiment:
     def run(self, *, reference=None, disturbance=_UNSET, mass_scale=1.0, noise=0.0,
             saturation=_UNSET, t_final=None, dt=None, integrator=None, coords=None,
             q0=None, v0=None, seed=0, progress=None, control_dt=None, record_dt=None, compiled=False, energies=True,
-            diagnose=True):
+            diagnose=True, passive=False):
         """Simulate the experiment, with any of its settings overridden.
 
         Parameters
@@ -172,15 +172,18 @@ class Experiment:
         progress : bool, optional
             Show a progress bar (default: on a terminal, for long runs).
         compiled : bool, optional
-            Run the compiled closed loop (:func:`motordyn.control.rollout.simulate`, the same
-            results to rounding, no controller signals) where it applies, the Python loop
+            Take the steps in the compiled closed loop (``simulate(..., compiled=True)``, the
+            same results to rounding, no controller signals) where it applies, the Python loop
             elsewhere.  Default False: the Python loop.
         energies : bool, optional
-            With ``compiled``: ``False`` leaves ``H`` and ``H_local`` NaN (read-only) and
-            saves their pass over every recorded state.  Default True.
+            ``False`` leaves ``H`` and ``H_local`` NaN (read-only) and saves their pass over
+            every recorded state.  Default True.
         diagnose : bool, optional
             Tell whether a diverged run's step is the cause (see
             :func:`motordyn.control.simulate.simulate`).  Default True.
+        passive : bool, optional
+            Apply the plant's joint damping and Coulomb friction (its file's ``<dynamics>``, or
+            MJCF ``damping`` and ``frictionloss``) as passive torques.  Default False.
 
         Returns
         -------
@@ -198,18 +201,13 @@ class Experiment:
         plant = self.plant if mass_scale == 1 else self.plant.with_mass_scale(mass_scale)
         q0 = self.q0 if q0 is None else q0
         v0 = self.v0 if v0 is None else v0
-        run = simulate
-        if compiled:
-            from functools import partial
-            from motordyn.control.rollout import simulate as compiled_run
-            run = partial(compiled_run, energies=energies)
-        return run(plant, self.make_controller(ref), q0, v0,
+        return simulate(plant, self.make_controller(ref), q0, v0, compiled=bool(compiled), energies=energies,
                         t_final=self.t_final if t_final is None else t_final,
                         dt=self.dt if dt is None else dt, control_dt=control_dt,
                         integrator=self.integrator if integrator is None else integrator,
                         coords=self.coords if coords is None else coords,
                         disturbance=dist, noise_std=nz, saturation=sat, seed=seed,
-                        record_dt=record_dt, progress=progress, diagnose=diagnose)
+                        record_dt=record_dt, progress=progress, diagnose=diagnose, passive=bool(passive))
 
     def with_settings(self, **changes):
         """A copy with some fields replaced (e.g. ``gains``, ``t_final``)."""

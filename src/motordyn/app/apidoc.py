@@ -28,7 +28,7 @@ MODULES = ("motordyn",
            "motordyn.dynamics.ga.compiled.driver", "motordyn.dynamics.ga.compiled.background",
            "motordyn.dynamics.backends.pinocchio",
            "motordyn.control.references", "motordyn.control.controllers", "motordyn.control.disturbances",
-           "motordyn.control.simulate", "motordyn.control.rollout",
+           "motordyn.control.simulate", "motordyn.control.records", "motordyn.control.rollout",
            "motordyn.control.metrics", "motordyn.control.observer",
            "motordyn.analysis.consistency", "motordyn.analysis.whole_body",
            # the application layer (motordyn.app)

@@ -122,7 +122,8 @@ def _simulate(args):
             traj = exp.run(reference=reference, disturbance=args.disturbance,
                            mass_scale=args.mass_scale, noise=args.noise,
                            saturation=args.saturation, t_final=args.t_final, dt=args.dt,
-                           integrator=args.integrator, seed=args.seed, record_dt=args.record_dt)
+                           integrator=args.integrator, seed=args.seed, record_dt=args.record_dt,
+                           passive=args.passive)
         if args.save is not None:
             traj.save(args.save)
         if args.plot is not None:
@@ -180,7 +181,7 @@ def _simulate_report(args, exp, traj):
     written = [(p, what) for p, what in ((args.save, "trajectory"), (args.plot, "plot")) if p is not None]
     if args.json:
         out = {"experiment": exp.name, "backend": exp.backend, "model_backend": exp.model_backend,
-               "t_final": t_final, "dt": dt, "diverged": bool(traj.diverged.any()),
+               "t_final": t_final, "dt": dt, "passive": bool(args.passive), "diverged": bool(traj.diverged.any()),
                "status": str(traj.status[0]), "metrics": to_json_safe(m),
                "units": {"t_final": "s", "dt": "s", **{k: UNITS[k] for k in m}}}
         print(json.dumps(out, allow_nan=False))
@@ -199,7 +200,8 @@ def _simulate_report(args, exp, traj):
     print(f"  {exp.controller.__name__} on {exp.robot}; plant {exp.backend}, model "
           f"{exp.model_backend}; {args.integrator or exp.integrator}, dt = {dt:g} s, "
           f"t_final = {t_final:g} s; disturbance {args.disturbance or 'none'}, "
-          f"mass scale {args.mass_scale:g}, noise {args.noise:g}")
+          f"mass scale {args.mass_scale:g}, noise {args.noise:g}"
+          + ("; passive damping and friction" if args.passive else ""))
     print(f"  q(T)   = {deg(traj.q[-1, 0])} {unit} at T = {traj.t[-1]:g} s")
     print(f"  q_d(T) = {deg(traj.q_ref[-1, 0])} {unit}")
     print(f"  final error {_fmt(m['final_error'], 'rad')} ({_fmt(math.degrees(m['final_error']), 'deg')}), "
@@ -239,6 +241,7 @@ def _add_simulate(sub, detailed=True):
                "  motordyn simulate ur5 --controller computed_torque --gains kp=400,kd=40 \\\n"
                "      --target 0.5,-1,1,0,0.3,0 --t-final 1\n"
                "  motordyn simulate path/to/robot.urdf --controller pd_gravity --json\n"
+               "  motordyn simulate path/to/robot.urdf --controller passive --passive --t-final 1\n"
                "  motordyn simulate ismc_4dof --backend pinocchio --disturbance matched --json\n"
                "  motordyn simulate pd_2dof --reference 0.5,-0.2 --plot pd.png --save pd.npz\n"
                "  motordyn simulate pd_2dof --plot            (writes pd_2dof.png)",
@@ -270,6 +273,9 @@ def _add_simulate(sub, detailed=True):
                      help="std of the measurement noise on q (rad) and q̇ (rad/s) (default 0)")
     sim.add_argument("--saturation", type=number("positive"), default=None, metavar="U",
                      help="actuator limit |τ| <= U (N·m) (default none)")
+    sim.add_argument("--passive", action="store_true",
+                     help="apply the plant's joint damping and Coulomb friction (URDF <dynamics>, MJCF "
+                          "damping and frictionloss) as passive torques (default: rigid-body dynamics only)")
     sim.add_argument("--seed", type=integer("non-negative"), default=0,
                      help="seed of the noise, >= 0 (default 0)")
     sim.add_argument("--t-final", type=number("positive"), default=None, metavar="T",

@@ -30,7 +30,7 @@ MAX_STEPS = 200_000
 
 
 def step_hints(simulate, plant, controller, q0, v0, runs, dt, t_final, options):
-    """Diagnose the diverged runs of ``runs`` (:class:`~motordyn.control._stepper.Runs`) in place.
+    """Diagnose the diverged runs of ``runs`` (:class:`~motordyn.control.records.Runs`) in place.
 
     Parameters
     ----------

@@ -1,6 +1,9 @@
 """The controller laws of :mod:`motordyn.control.controllers`, transcribed for numba, one state at a time.
 
-The numpy classes are the specification; each function here names the law it mirrors and
+Each controller class names its transcription here (its ``compiled_law``, a key of
+:data:`CODES`) and lists the gains it takes (its ``compiled_gains``), beside its numpy law;
+numba is an optional extra, so the transcriptions live in this module of their own.  The
+numpy classes are the specification; each function here names the law it mirrors and
 keeps its operations in the same order (``e @ K.T`` is ``Σ_j e_j K_ij``), so that the
 compiled rollout (:mod:`motordyn.control.rollout`) reproduces the Python path to rounding.
 Only a :class:`~motordyn.control.references.Constant` reference is transcribed
@@ -18,6 +21,9 @@ from motordyn.dynamics.ga.compiled.kernels import coriolis1, energies1, hamilton
 
 #: the laws' codes in the compiled rollout
 BANGBANG, MOMENTUM_PD, SLIDING_MODE, COMPUTED_TORQUE, ISMC, PD_GRAVITY, LQR = range(7)
+#: the codes by the name a controller gives in its ``compiled_law``
+CODES = {"bang_bang": BANGBANG, "momentum_pd": MOMENTUM_PD, "sliding_mode": SLIDING_MODE,
+         "computed_torque": COMPUTED_TORQUE, "ismc": ISMC, "pd_gravity": PD_GRAVITY, "lqr": LQR}
 #: compile options of the laws: numpy's arithmetic (no contraction into FMAs)
 LAW_JIT = dict(error_model="numpy", nogil=True)
 
@@ -213,7 +219,7 @@ def lqr(q, v, qd, K, tau_ref, u):
 
 @njit(inline="always", **LAW_JIT)
 def law(code, q, v, qd, mats, vecs, K, tau_ref, flag, dt, z, w, E0, Em, rb, u):
-    """The torque ``u`` of law ``code`` at the measured ``(q, q̇)``; gains packed by :func:`motordyn.control.rollout.pack`."""
+    """The torque ``u`` of law ``code`` at the measured ``(q, q̇)``; gains packed by :func:`motordyn.control.rollout.pack` from the controller's ``compiled_gains``."""
     if code == BANGBANG:
         bang_bang(q, v, qd, vecs[0], vecs[1], E0, Em, rb, u)
     elif code == MOMENTUM_PD:

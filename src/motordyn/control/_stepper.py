@@ -6,7 +6,7 @@ disturbance, the last Hamiltonian gradient); each integrator is one method takin
 returning ``(q', x', unconverged)``, the last a per-run flag (the implicit steps only,
 solved in :mod:`motordyn.control._implicit`).
 :func:`advance` takes one step of the whole batch, stopping the runs whose mass matrix
-turns singular; :class:`Runs` keeps each run's status.
+turns singular (:class:`motordyn.control.records.Runs` keeps each run's status).
 """
 
 from __future__ import annotations
@@ -14,23 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from motordyn.control import _implicit
+from motordyn.control.records import finite_rows
 from motordyn.dynamics.contract.base import SingularMassMatrixError, all_finite
-
-
-def finite_rows(fn, q, x, width=None):
-    """``fn(q, x) -> (k, width)`` on the rows where both are finite, NaN on the others.
-
-    In the loop, the rows are the batch; at the end of a run, every recorded state (a run
-    that stopped is not recorded after, so its later rows are NaN).  ``width`` defaults to
-    ``x``'s.
-    """
-    if all_finite(q, x):
-        return fn(q, x)
-    ok = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(x), axis=1)
-    out = np.full((len(x), x.shape[1] if width is None else width), np.nan)
-    if ok.any():
-        out[ok] = fn(q[ok], x[ok])
-    return out
 
 
 class Stepper:
@@ -191,85 +176,3 @@ def take(stepper, t, q, x, u):
     with np.errstate(all="ignore"):
         qn, xn, slow = stepper.step(t, q, x, u)
         return qn, xn, stepper.velocity(qn, xn), slow
-
-
-class Runs:
-    """Per-run bookkeeping: which runs go on, why the others stopped, unconverged steps.
-
-    Parameters
-    ----------
-    B : int
-        Number of runs.
-    max_iter, tol : int, float
-        The implicit steps' Newton iteration cap and tolerance, for the messages.
-    """
-
-    def __init__(self, B, max_iter, tol):
-        self.B, self.max_iter, self.tol = B, max_iter, tol
-        self.alive = np.ones(B, dtype=bool)
-        self.stopped_at = np.full(B, np.nan)
-        self.status = np.full(B, "ok", dtype=object)
-        self.reasons = [[] for _ in range(B)]
-        self.slow_steps = np.zeros(B, dtype=int)
-        self.slow_first = np.full(B, np.nan)
-        self.hints = []                       # why runs diverged (motordyn.control._diagnose)
-
-    def stand_in(self, q, x):
-        """``(q, x)`` with the rows stopped by a singular M replaced by the first running row.
-
-        (Diverged runs are stepped at their frozen, finite state, as before they stopped.)
-        """
-        singular = self.status == "singular"
-        if not singular.any() or not self.alive.any():
-            return q, x
-        k, swap = int(np.argmax(self.alive)), singular[:, None]
-        return np.where(swap, q[k], q), np.where(swap, x[k], x)
-
-    def stop(self, rows, t, status, reason=None):
-        """Stop the running ``rows`` (bool, (B,)): their first missing state is at ``t``."""
-        for b in np.flatnonzero(rows & self.alive):
-            self.status[b], self.stopped_at[b] = status, t
-            self.reasons[b].append(reason or f"diverged at t = {t:.4g} s")
-        self.alive &= ~rows
-
-    def unconverged(self, slow, t):
-        """Count an unconverged step from ``t`` for the running ``slow`` rows."""
-        slow = slow & self.alive
-        self.slow_first[slow & (self.slow_steps == 0)] = t
-        self.slow_steps += slow
-
-    def finish(self):
-        """``status`` and ``reason`` arrays."""
-        status = self.status.copy()
-        reasons = [list(r) for r in self.reasons]
-        for b in np.flatnonzero(self.slow_steps):
-            status[b] = "unconverged" if status[b] == "ok" else status[b]
-            reasons[b].append(f"implicit step's Newton iteration not converged after {self.max_iter} "
-                              f"iterations at {self.slow_steps[b]} step(s), first from t = "
-                              f"{self.slow_first[b]:.4g} s")
-        return status.astype(str), np.array(["; ".join(r) for r in reasons])
-
-    def stop_message(self, max_velocity):
-        """The warning on the stopped runs."""
-        parts = []
-        for status, what in (("diverged", f"diverged (non-finite state or |q̇| > {max_velocity:g})"),
-                             ("singular", "stopped by a singular mass matrix")):
-            idx = np.flatnonzero(self.status == status)
-            if len(idx):
-                parts.append(f"simulation {what} in {len(idx)} of {self.B} run(s): " + ", ".join(
-                    f"run {k} at t = {self.stopped_at[k]:.4g} s" for k in idx[:5])
-                    + (" ..." if len(idx) > 5 else ""))
-        singular = np.flatnonzero(self.status == "singular")
-        detail = f" (run {singular[0]}: {self.reasons[singular[0]][0]})" if len(singular) else ""
-        hints = "".join(f". {h[0].upper()}{h[1:]}" for h in self.hints)
-        return "; ".join(parts) + "; returned up to that point" + detail + hints
-
-    def slow_message(self):
-        """The warning on the unconverged implicit steps."""
-        idx = np.flatnonzero(self.slow_steps)
-        return (f"implicit step (symplectic or midpoint): the Newton iteration did not converge "
-                f"(relative change > {self.tol:g}) within {self.max_iter} iterations in "
-                f"{len(idx)} of {self.B} run(s): " + ", ".join(
-                    f"run {k} at {self.slow_steps[k]} step(s) from t = {self.slow_first[k]:.4g} s"
-                    for k in idx[:5]) + (" ..." if len(idx) > 5 else "")
-                + "; those steps are not converged: reduce dt")

@@ -40,6 +40,29 @@ class Controller:
     fully_actuated = True
     #: whether the law reads configurations as vectors (the Bang-Bang split does)
     vector_space = False
+    #: the law's compiled transcription, by name in :mod:`motordyn.control._laws_compiled` (numba
+    #: is an optional extra, so the transcriptions sit in a module of their own), for
+    #: ``simulate(..., compiled=True)``; ``None``: none, the Python loop runs it.  It is trusted
+    #: only on the class that names it: an instance of a subclass runs the Python loop, unless
+    #: the subclass names its law again.
+    compiled_law = None
+
+    def compiled_gains(self, B):
+        """The gains :attr:`compiled_law` takes, beside the numpy law they mirror.
+
+        Parameters
+        ----------
+        B : int
+            The batch size (for a per-run feedforward torque).
+
+        Returns
+        -------
+        dict
+            Any of ``"mats"`` (up to five ``(n, n)`` matrices, in the compiled law's order),
+            ``"vecs"`` (up to two ``(n,)`` vectors), ``"K"`` (``(n, 2n)``), ``"tau"``
+            (``(B, n)``) and ``"flag"`` (bool).
+        """
+        return {}
 
     def __init__(self, model, reference):
         self.model, self.reference, self.n = model, reference, model.n
@@ -95,6 +118,7 @@ class HamiltonianBangBang(Controller):
     """
 
     vector_space = True
+    compiled_law = "bang_bang"
 
     def __init__(self, model, reference, u_max, b=1.0):
         super().__init__(model, reference)
@@ -107,6 +131,9 @@ class HamiltonianBangBang(Controller):
         H1, H2 = H - self.b * e, H + self.b * e                              # Eqs. 82-85
         self.signals = {"H_max": np.maximum(H1, H2), "H_min": np.minimum(H1, H2)}
         return np.where(H2 > H1, -self.u_max, self.u_max)                    # Eq. 72
+
+    def compiled_gains(self, B):
+        return {"vecs": (self.u_max, self.b)}
 
 
 class MomentumPD(Controller):
@@ -127,6 +154,8 @@ class MomentumPD(Controller):
         Momentum gain ``K_v`` (1/s).
     """
 
+    compiled_law = "momentum_pd"
+
     def __init__(self, model, reference, kp, kv):
         super().__init__(model, reference)
         self.kp, self.kv = _diag(kp, self.n), _diag(kv, self.n)
@@ -144,6 +173,9 @@ class MomentumPD(Controller):
     def __call__(self, t, q, v):
         eq, ep, pd_dot, dHdq = self._momentum_terms(t, q, v)
         return eq @ self.kp.T + ep @ self.kv.T + pd_dot + dHdq               # Eq. 90
+
+    def compiled_gains(self, B):
+        return {"mats": (self.kp, self.kv)}
 
 
 class SlidingMode(MomentumPD):
@@ -166,6 +198,8 @@ class SlidingMode(MomentumPD):
         ``Ṡ = -K sign(S) - K_S S + θ̃̇ - θ̃``.  For the audit (``docs/paper-audit.md``).
     """
 
+    compiled_law = "sliding_mode"
+
     def __init__(self, model, reference, k, ks, printed=False):
         Controller.__init__(self, model, reference)
         self.k, self.ks, self.printed = _diag(k, self.n), _diag(ks, self.n), bool(printed)
@@ -176,6 +210,9 @@ class SlidingMode(MomentumPD):
         S = eq + ep
         self.signals = {"S": S}
         return np.sign(S) @ self.k.T + S @ self.ks.T + ev + pd_dot + dHdq    # Eq. 91
+
+    def compiled_gains(self, B):
+        return {"mats": (self.k, self.ks), "flag": self.printed}
 
 
 class ComputedTorque(Controller):
@@ -194,6 +231,8 @@ class ComputedTorque(Controller):
         ``K_d = diag(2 ω_i)`` (1/s).
     """
 
+    compiled_law = "computed_torque"
+
     def __init__(self, model, reference, kp, kd):
         super().__init__(model, reference)
         self.kp, self.kd = _diag(kp, self.n), _diag(kd, self.n)
@@ -206,6 +245,9 @@ class ComputedTorque(Controller):
 
     def __call__(self, t, q, v):
         return self._u0(t, q, v)[0]                                          # Eq. 124
+
+    def compiled_gains(self, B):
+        return {"mats": (self.kp, self.kd)}
 
 
 class IntegralSlidingMode(ComputedTorque):
@@ -227,6 +269,8 @@ class IntegralSlidingMode(ComputedTorque):
         Surface gain ``Λ`` (the article's ``C``, 1/s).
     """
 
+    compiled_law = "ismc"
+
     def __init__(self, model, reference, kp, kd, alpha1, alpha2, lam=1.0):
         super().__init__(model, reference, kp, kd)
         self.a1, self.a2, self.lam = _diag(alpha1, self.n), _diag(alpha2, self.n), _diag(lam, self.n)
@@ -247,6 +291,9 @@ class IntegralSlidingMode(ComputedTorque):
         self.w = self.w + self.dt * (sg @ self.a2.T)
         return u0 + u1
 
+    def compiled_gains(self, B):
+        return {"mats": (self.kp, self.kd, self.a1, self.a2, self.lam)}
+
 
 class PDGravity(Controller):
     """PD with gravity compensation: ``τ = K_p e1 + K_d e2 + g(q)``.
@@ -258,6 +305,8 @@ class PDGravity(Controller):
         Gains (N·m/rad, N·m·s/rad).
     """
 
+    compiled_law = "pd_gravity"
+
     def __init__(self, model, reference, kp, kd):
         super().__init__(model, reference)
         self.kp, self.kd = _diag(kp, self.n), _diag(kd, self.n)
@@ -265,6 +314,9 @@ class PDGravity(Controller):
     def __call__(self, t, q, v):
         e1, e2 = self._errors(t, q, v)[:2]
         return e1 @ self.kp.T + e2 @ self.kd.T + self.model.gravity(q)
+
+    def compiled_gains(self, B):
+        return {"mats": (self.kp, self.kd)}
 
 
 class Passive(Controller):
@@ -306,6 +358,7 @@ class LQR(Controller):
     """
 
     vector_space = True
+    compiled_law = "lqr"
 
     def __init__(self, model, reference, Q=None, R=None):
         import control
@@ -329,6 +382,13 @@ class LQR(Controller):
         x, tau = self._state_error(t, q, v)
         return tau - x @ self.K.T
 
+    def compiled_gains(self, B):
+        qd, vd, ad = self.reference(0.0)                          # a constant target: τ_d once
+        n = self.n
+        tau = self.model.inverse_dynamics(np.broadcast_to(qd, (B, n)), np.broadcast_to(vd, (B, n)),
+                                          np.broadcast_to(ad, (B, n)))
+        return {"K": self.K, "tau": tau}
+
 
 class TVLQR(LQR):
     """Time-varying LQR along the reference: discrete Riccati recursion on the exact linearizations.
@@ -348,6 +408,8 @@ class TVLQR(LQR):
     Q, R : array_like, optional
         As :class:`LQR`.
     """
+
+    compiled_law = None                # its gain moves with the reference
 
     def __init__(self, model, reference, horizon, Q=None, R=None):
         Controller.__init__(self, model, reference)

@@ -1,23 +1,27 @@
-"""Compiled closed loop: :func:`~motordyn.control.simulate.simulate` for a whole batch in one numba call.
+"""The compiled step implementation of :func:`motordyn.control.simulate.simulate`: the whole closed loop in numba.
 
-The plant's explicit Euler step in canonical coordinates, the controller law
-(:mod:`motordyn.control._laws_compiled`, transcribed from :mod:`motordyn.control.controllers`),
-the disturbance, the measurement noise, the saturation, the divergence check and the
-recording run together, run after run, in compiled code; the Python loop of
-:func:`~motordyn.control.simulate.simulate` stays the reference and the two are tested equal
-(``tests/test_rollout.py``).  What cannot change the numbers is done in Python, once:
+With ``simulate(..., compiled=True)``, where :func:`unsupported` finds nothing against it,
+the steps are taken here instead of in the Python loop
+(:func:`motordyn.control.simulate.simulate.python_steps`), into the same
+:class:`~motordyn.control.records.Record` and :class:`~motordyn.control.records.Runs`: the
+plant's explicit Euler step in canonical coordinates, the controller's compiled law (named by
+its :attr:`~motordyn.control.controllers.Controller.compiled_law`, transcribed in
+:mod:`motordyn.control._laws_compiled`, its gains from its ``compiled_gains``), the
+disturbance, the measurement noise, the saturation, the divergence check and the recording
+run together, run after run, in one compiled call.  The Python loop stays the reference and
+the two are tested equal (``tests/test_rollout.py``).  What cannot change the numbers is done
+in Python, once:
 
 * the disturbance is sampled at the step times (a time-only :class:`Step`, :class:`Sine`, or
   a :class:`Sum` of them);
-* the measurement noise is drawn from ``np.random.default_rng(seed)`` in the Python path's
+* the measurement noise is drawn from ``np.random.default_rng(seed)`` in the Python loop's
   order (reset, then each control step: ``q``, then ``q̇``);
-* LQR's gain and ``τ_d`` come from the controller object;
-* the end of the run (momenta, energies, errors, status) is the Python path's ``_finish``.
+* the gains (LQR's ``K`` and ``τ_d``) come from the controller object.
 
-:func:`simulate` takes :func:`~motordyn.control.simulate.simulate`'s arguments and runs the
-compiled rollout where :func:`unsupported` finds nothing against it, else the Python loop.
-The compiled path records no controller ``signals``; a run whose plant mass matrix is
-refused (``"singular"``) sends the whole batch to the Python loop, which handles it.
+:func:`compiled_steps` hands the run back (returns ``None``, and the Python loop runs) while the
+kernel compiles in the background, if it fails to compile, and where a run's plant mass matrix
+is refused by the rule (``"singular"``), which the Python loop handles.  No controller
+``signals`` are recorded.
 """
 
 from __future__ import annotations
@@ -27,33 +31,28 @@ import warnings
 import numpy as np
 from numba import njit
 
-from motordyn.control import controllers as ctl
 from motordyn.control import disturbances as dist
-from motordyn.control import simulate as sim
-from motordyn.control._diagnose import step_hints
-from motordyn.control._laws_compiled import BANGBANG, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
-from motordyn.control._simargs import check_noise, check_saturation, check_scalars
+from motordyn.control._laws_compiled import BANGBANG, CODES, ISMC, LAW_JIT, frozen_energy, ismc_reset, law
+from motordyn.control.records import Record, Runs
 from motordyn.control.references import Constant
-from motordyn.dynamics.ga.compiled.driver import KernelFallbackWarning, FastGADynamics
-from motordyn.dynamics.ga.compiled import background
-from motordyn.dynamics.ga.compiled.kernel_cache import first_call
-from motordyn.dynamics.ga.compiled.kernels_algebra import CACHE, renamed, source_tag
-from motordyn.dynamics.ga.compiled.kernels import hamilton_lane, momenta1, subtree_masses
-from motordyn.dynamics.ga.compiled.kernels_robot import borrowed_robot
 from motordyn.dynamics.contract.solve import MAX_CONDITION
+from motordyn.dynamics.ga.compiled import background
+from motordyn.dynamics.ga.compiled.driver import FastGADynamics, KernelFallbackWarning
+from motordyn.dynamics.ga.compiled.kernel_cache import first_call
+from motordyn.dynamics.ga.compiled.kernels import hamilton_lane, momenta1, subtree_masses
+from motordyn.dynamics.ga.compiled.kernels_algebra import CACHE, renamed, source_tag
+from motordyn.dynamics.ga.compiled.kernels_robot import borrowed_robot
+from motordyn.dynamics.ga.compiled.singular import refused
 
-__all__ = ["simulate", "unsupported", "LAWS"]
+__all__ = ["unsupported", "compiled_steps", "law_code"]
 
-#: the controllers with a compiled law, by exact type, and their codes
-LAWS = {ctl.HamiltonianBangBang: 0, ctl.MomentumPD: 1, ctl.SlidingMode: 2, ctl.ComputedTorque: 3,
-        ctl.IntegralSlidingMode: 4, ctl.PDGravity: 5, ctl.LQR: 6}
 #: the compiled rollout failed to compile in this process (the Python loop runs instead)
 _FAILED = []
 
 
 def _compiled_robot(dyn):
     """Whether ``dyn`` is the compiled GA backend on vector-space joints whose motors the kernels compute."""
-    return type(dyn) is FastGADynamics and dyn.cspace.euclidean and not dyn._numpy_motors
+    return isinstance(dyn, FastGADynamics) and dyn.cspace.euclidean and dyn.kernel_robot() is not None
 
 
 def _time_only(d):
@@ -61,19 +60,37 @@ def _time_only(d):
         isinstance(d, dist.Sum) and all(_time_only(t) for t in d.terms))
 
 
-def unsupported(plant, controller, *, integrator="euler", coords="canonical", control_dt=None,
-                dt=1e-3, disturbance=None, record_every=None, record_dt=None):
-    """Why the compiled rollout cannot run this simulation, or ``""`` if it can.
+def law_code(controller):
+    """The compiled law's code for ``controller``, or ``None`` where it has none it can be trusted with.
 
-    It runs explicit Euler in canonical coordinates, controlled and recorded every step, on
-    the compiled GA backend (plant and model) over revolute or prismatic joints, one of
-    :data:`LAWS` (exact type) with a :class:`~motordyn.control.references.Constant`
-    target, and no disturbance or a time-only one.
+    The law is its class's :attr:`~motordyn.control.controllers.Controller.compiled_law`, taken
+    only where that class names it itself (an instance of a subclass that does not name its
+    law again runs the Python loop: it may change what the law computes).
 
     Parameters
     ----------
-    plant, controller, integrator, coords, control_dt, dt, disturbance, record_every, record_dt
-        As :func:`motordyn.control.simulate.simulate`.
+    controller : Controller
+
+    Returns
+    -------
+    int or None
+    """
+    name = vars(type(controller)).get("compiled_law")
+    return CODES.get(name) if name is not None else None
+
+
+def unsupported(plant, controller, plan):
+    """Why the compiled step implementation cannot run this simulation, or ``""`` if it can.
+
+    It runs explicit Euler in canonical coordinates, controlled and recorded every step, on
+    the compiled GA backend (plant and model) over revolute or prismatic joints, a controller
+    with a compiled law (:func:`law_code`) and a :class:`~motordyn.control.references.Constant`
+    target, no disturbance or a time-only one, and no passive torques.
+
+    Parameters
+    ----------
+    plant, controller : Dynamics, Controller
+    plan : motordyn.control.simulate.Plan
 
     Returns
     -------
@@ -81,47 +98,40 @@ def unsupported(plant, controller, *, integrator="euler", coords="canonical", co
         The reasons, joined by ``"; "``.
     """
     why = []
-    if integrator != "euler" or coords != "canonical":
-        why.append(f"integrator {integrator!r} in {coords!r} coordinates (compiled: 'euler', 'canonical')")
-    if control_dt not in (None, dt) or record_every not in (None, 1) or record_dt not in (None, dt):
+    if plan.integrator != "euler" or plan.coords != "canonical":
+        why.append(f"integrator {plan.integrator!r} in {plan.coords!r} coordinates (compiled: 'euler', 'canonical')")
+    if plan.control_every != 1 or plan.record_every != 1:
         why.append("a control or record period other than dt")
     if not (_compiled_robot(plant) and _compiled_robot(getattr(controller, "model", None))):
         why.append("plant or model not the compiled GA backend on vector-space joints")
     elif plant.nv != controller.model.nv:
         why.append("plant and model of different sizes")
-    if type(controller) not in LAWS:
-        why.append(f"controller {type(controller).__name__} has no compiled law")
+    if law_code(controller) is None:
+        why.append(f"controller {type(controller).__name__} has no compiled law of its own")
     ref = getattr(controller, "reference", None)
     if not (isinstance(ref, Constant) and ref.q.shape == (plant.nv,)):
         why.append("reference not a Constant target of shape (n,)")
-    if disturbance is not None and not _time_only(disturbance):
+    if plan.disturbance is not None and not _time_only(plan.disturbance):
         why.append("disturbance not a time-only Step/Sine/Sum")
+    if plan.passive:
+        why.append("passive torques (damping, friction)")
     return "; ".join(why)
 
 
 def pack(controller, B):
-    """The law's code and gains as the compiled law takes them: ``(code, mats, vecs, K, τ_d, flag)``.
-
-    ``mats`` (5, n, n): MomentumPD ``K_p, K_v``; SlidingMode ``K, K_S``; ComputedTorque and
-    PDGravity ``K_p, K_d``; IntegralSlidingMode ``K_p, K_d, α1, α2, Λ``.  ``vecs`` (2, n):
-    Bang-Bang ``u_max, b``.  ``K`` (n, 2n) and ``τ_d`` (B, n): LQR.  ``flag``: SlidingMode's
-    ``printed``.
-    """
-    c, n = controller, controller.n
-    code = LAWS[type(c)]
+    """The law's code and gains as the compiled law takes them: ``(code, mats, vecs, K, τ_d, flag)``,
+    from the controller's ``compiled_gains`` (zeros where the law takes none)."""
+    n, g = controller.n, controller.compiled_gains(B)
     mats, vecs, gain, tau = np.zeros((5, n, n)), np.zeros((2, n)), np.zeros((n, 2 * n)), np.zeros((B, n))
-    names = {1: ("kp", "kv"), 2: ("k", "ks"), 3: ("kp", "kd"), 4: ("kp", "kd", "a1", "a2", "lam"),
-             5: ("kp", "kd")}.get(code, ())
-    for k, name in enumerate(names):
-        mats[k] = getattr(c, name)
-    if code == 0:
-        vecs[0], vecs[1] = c.u_max, c.b
-    if code == 6:
-        qd, vd, ad = c.reference(0.0)
-        gain[:] = c.K
-        tau[:] = c.model.inverse_dynamics(np.broadcast_to(qd, (B, n)), np.broadcast_to(vd, (B, n)),
-                                          np.broadcast_to(ad, (B, n)))
-    return code, mats, vecs, gain, tau, bool(getattr(c, "printed", False))
+    for k, m in enumerate(g.get("mats", ())):
+        mats[k] = m
+    for k, x in enumerate(g.get("vecs", ())):
+        vecs[k] = x
+    if "K" in g:
+        gain[:] = g["K"]
+    if "tau" in g:
+        tau[:] = g["tau"]
+    return law_code(controller), mats, vecs, gain, tau, bool(g.get("flag", False))
 
 
 def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, sat, dt, steps,
@@ -147,7 +157,7 @@ def _rollout(code, Q0, V0, qd, mats, vecs, gain, tau_ref, flag, dist_t, noise, s
         for i in range(steps + 1):
             if finite:                                     # the plant at step i: ∂H/∂q, q̇ (one call site)
                 lo, hi = hamilton_lane(q, Em, p, rbp, mc, diag, dHdq, rate, qdot)
-                if not (lo > 0 and np.isfinite(hi) and (hi / lo) ** 2 <= max_condition):
+                if refused(lo, hi, max_condition):         # the singular-M rule
                     return b
             else:
                 qdot[:] = np.nan
@@ -191,76 +201,61 @@ def _arg(x):
     return np.array(x, dtype=np.float64, order="C")
 
 
-def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
-             integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
-             saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
-             progress=None, energies=True, diagnose=True, passive=False):
-    """:func:`motordyn.control.simulate.simulate`, by the compiled rollout where it applies.
+def compiled_steps(plant, controller, q, v, plan):
+    """The compiled step implementation: every step of every run in one compiled call.
 
     Parameters
     ----------
-    plant, controller, q0, v0, t_final, dt, control_dt, integrator, coords, disturbance, noise_std, saturation, seed, max_velocity, record_every, record_dt, progress, diagnose, passive
-        As :func:`motordyn.control.simulate.simulate` (``passive=True`` runs the Python loop).
-    energies : bool, optional
-        Compute ``H`` and ``H_local`` at every recorded state (default); ``False`` leaves
-        them NaN (read-only) in the compiled path and saves that pass (the Python loop
-        computes them).
+    plant, controller : Dynamics, Controller
+        Accepted by :func:`unsupported`.
+    q, v : ndarray, shape (B, n)
+        The validated initial state (not modified).
+    plan : motordyn.control.simulate.Plan
 
     Returns
     -------
-    Trajectory
-        The Python loop's (to rounding), without the controller's ``signals``; where
-        :func:`unsupported` gives a reason, or a run's plant mass matrix is refused, it is
-        the Python loop's own.
+    (Record, Runs) or None
+        ``None`` hands the simulation back to the Python loop: the kernel is compiling in
+        the background or failed to compile (warned once), or a run's plant mass matrix is
+        refused.
     """
-    args = dict(t_final=t_final, dt=dt, control_dt=control_dt, integrator=integrator, coords=coords,
-                disturbance=disturbance, noise_std=noise_std, saturation=saturation, seed=seed,
-                max_velocity=max_velocity, record_every=record_every, record_dt=record_dt,
-                progress=progress, diagnose=diagnose, passive=passive)
-    python = lambda: sim.simulate(plant, controller, q0, v0, **args)      # noqa: E731
-    if _FAILED or passive or unsupported(plant, controller, integrator=integrator, coords=coords, control_dt=control_dt,
-                              dt=dt, disturbance=disturbance, record_every=record_every, record_dt=record_dt):
-        return python()
-    if not (np.isfinite(t_final) and t_final > 0 and np.isfinite(dt) and 0 < dt <= t_final):
-        return python()                                 # its refusal
-    (q, v), _ = plant.batch.validate(q0=q0, v0=np.zeros(plant.nv) if v0 is None else v0)
+    if _FAILED:
+        return None
     q, v = _arg(q), _arg(v)
-    q_init, v_init = q.copy(), v.copy()
     B, n = q.shape
-    sat, noise = check_saturation(saturation, n), check_noise(noise_std)
-    check_scalars(max_velocity, seed)
-    steps = int(round(t_final / dt))
-    rec = sim._Record(steps, 1, B, n, n, dt, blank=False)          # written below, row by row
+    dt, steps, sat, noise = plan.dt, plan.steps, plan.saturation, plan.noise
+    rec = Record(steps, 1, B, n, n, dt, blank=False)          # written by the kernel, row by row
+    disturbance = plan.disturbance
     dist_t = disturbance.sampled(np.arange(steps) * dt, n) if disturbance is not None else np.zeros((steps, n))
     draws = np.empty((0, 2, B, n))
-    if noise.any():                                     # the Python path's stream: reset, then each step
-        draws = np.random.default_rng(seed).standard_normal((steps + 2, 2, B, n))
+    if noise.any():                                     # the Python loop's stream: reset, then each step
+        draws = np.random.default_rng(plan.seed).standard_normal((steps + 2, 2, B, n))
         draws[:, 0] *= noise[0]
         draws[:, 1] *= noise[1]
     code, mats, vecs, gain, tau, flag = pack(controller, B)
     qd = _arg(controller.reference.q)
     stop = np.full(B, -1, dtype=np.int64)
-    out = (q, v, qd, mats, vecs, gain, _arg(tau), flag, _arg(dist_t), draws,
-           np.zeros(0) if sat is None else _arg(sat), float(dt), steps,
-           float(max_velocity), MAX_CONDITION, plant._rb, controller.model._rb, np.empty((0, 8)),
-           rec.Q, rec.V, rec.X, rec.U, stop)
+    args = (code, q, v, qd, mats, vecs, gain, _arg(tau), flag, _arg(dist_t), draws,
+            np.zeros(0) if sat is None else _arg(sat), float(dt), steps, float(plan.max_velocity),
+            MAX_CONDITION, plant.kernel_robot(), controller.model.kernel_robot(), np.empty((0, 8)),
+            rec.Q, rec.V, rec.X, rec.U, stop)
     first = not _KERNEL.signatures
-    if first and background.pending(_KERNEL, (code, *out), (__name__, "_KERNEL"), "rollout"):
-        return python()                                 # compiling in the background
+    if first and background.pending(_KERNEL, args, (__name__, "_KERNEL"), "rollout"):
+        return None                                     # compiling in the background
     try:
-        bad = first_call(_KERNEL, (code, *out), "rollout")
+        bad = first_call(_KERNEL, args, "rollout")
         if first:
-            background.mark(_KERNEL, (code, *out))
+            background.mark(_KERNEL, args)
     except Exception as e:                              # noqa: BLE001 - any compile failure falls back
         if _KERNEL.signatures:
             raise
         _FAILED.append(repr(e))
         warnings.warn(f"motordyn's compiled rollout failed to compile ({e!r}); the Python loop runs "
-                      "instead (same results, slower)", KernelFallbackWarning, stacklevel=2)
-        return python()
+                      "instead (same results, slower)", KernelFallbackWarning, stacklevel=3)
+        return None
     if bad >= 0:
-        return python()
-    runs = sim.Runs(B, sim.SYMPLECTIC_MAX_ITER, sim.SYMPLECTIC_TOL)
+        return None
+    runs = Runs(B, 0, 0.0)                              # (explicit Euler: no implicit iteration)
     T = steps + 1 if (stop < 0).any() else int(stop.max()) + 1
     for b in np.flatnonzero(stop >= 0):
         runs.stop(np.arange(B) == b, stop[b] * dt + dt, "diverged")
@@ -268,10 +263,5 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             x[stop[b] + 1:T, b] = np.nan
     rec.index = list(range(T))
     rec.R[:T] = qd
-    if diagnose and (runs.status == "diverged").any():
-        opts = {k: x for k, x in args.items() if k not in ("t_final", "dt", "record_every", "record_dt", "progress", "diagnose")}
-        step_hints(sim.simulate, plant, controller, q_init, v_init, runs, dt, t_final, opts)
-    traj = sim._finish(plant, rec, True, runs, max_velocity, bool(energies))
-    if traj.diverged.any():
-        warnings.warn(runs.stop_message(max_velocity), sim.SimulationDiverged, stacklevel=2)
-    return traj
+    rec.stepper = "compiled"
+    return rec, runs

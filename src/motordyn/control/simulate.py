@@ -1,4 +1,4 @@
-"""Fixed-step phase-space simulation of a plant under a sampled controller.
+"""Fixed-step phase-space simulation of a plant under a sampled controller: the one simulator.
 
 Canonical coordinates ``(q, p)`` integrate Hamilton's equations ``q̇ = ∂H/∂p``,
 ``ṗ = τ + d - ∂H/∂q`` (Eqs. 34, 36, 63); joint coordinates ``(q, q̇)`` integrate
@@ -6,26 +6,40 @@ Canonical coordinates ``(q, p)`` integrate Hamilton's equations ``q̇ = ∂H/∂
 period and held (zero-order hold); the plant and the controller's model are separate
 :class:`~motordyn.Dynamics` objects.  A batch of ``B`` runs goes through at once; each
 run ends with a ``status`` (``"ok"``, ``"diverged"``, ``"singular"``, ``"unconverged"``): a
-run that diverges or whose mass matrix turns singular is frozen and the others go on.  The
-steps themselves are in :mod:`motordyn.control._stepper`; the trace can be recorded every
-``record_every`` steps, and one larger than :data:`MAX_RECORD_BYTES` is refused up front.
+run that diverges or whose mass matrix turns singular is frozen and the others go on.
+
+:func:`simulate` checks the arguments, chooses the step implementation, and turns what it
+recorded into a :class:`~motordyn.control.records.Trajectory`
+(:mod:`motordyn.control.records`).  There are two step implementations, over the same
+:class:`~motordyn.control.records.Record` and :class:`~motordyn.control.records.Runs`:
+
+* the Python loop (:func:`python_steps`): one step of the whole batch at a time, with the
+  integrator of :mod:`motordyn.control._stepper` and the controller's ``__call__``; it is the
+  reference, and runs every option;
+* with ``compiled=True``, the compiled closed loop (:mod:`motordyn.control.rollout`): explicit
+  Euler in canonical coordinates with the controller's compiled law, for the cases
+  :func:`motordyn.control.rollout.unsupported` accepts; it gives the Python loop's trajectory to
+  rounding, and hands over to it where it cannot (see there).
+
+The trace can be recorded every ``record_every`` steps, and one larger than
+:data:`~motordyn.control.records.MAX_RECORD_BYTES` is refused up front.
 """
 
 from __future__ import annotations
 
 import sys
 import warnings
-from dataclasses import dataclass, field
-from functools import partial
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
 from motordyn.control._simargs import check_noise, check_saturation, check_scalars, multiple, record_every_steps, torques
 from motordyn.control._diagnose import step_hints
-from motordyn.control._stepper import Runs, Stepper, advance, finite_rows
+from motordyn.control._stepper import Stepper, advance
+from motordyn.control.records import (MAX_RECORD_BYTES, Record, Runs, SimulationDiverged, SymplecticNotConverged,
+                                      Trajectory, finish, record_bytes)
 
-__all__ = ["Trajectory", "simulate", "SimulationDiverged", "SymplecticNotConverged",
+__all__ = ["Trajectory", "simulate", "python_steps", "Plan", "SimulationDiverged", "SymplecticNotConverged",
            "INTEGRATORS", "COORDINATES", "SYMPLECTIC_MAX_ITER", "SYMPLECTIC_TOL",
            "MAX_RECORD_BYTES", "record_bytes"]
 
@@ -33,103 +47,45 @@ INTEGRATORS = ("euler", "symplectic", "midpoint", "rk4")
 COORDINATES = ("canonical", "joint")
 #: Newton iterations of an implicit step (symplectic Euler, midpoint): cap and relative tolerance
 SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL = 50, 1e-13
-#: the largest trajectory :func:`simulate` allocates (bytes, see :func:`record_bytes`)
-MAX_RECORD_BYTES = 2 * 1024**3
 
 
-class SimulationDiverged(RuntimeWarning):
-    """A run was stopped: a non-finite state, a velocity past the bound, or a singular M."""
-
-
-class SymplecticNotConverged(RuntimeWarning):
-    """An implicit step (symplectic Euler or midpoint) hit its iteration cap without converging."""
-
-
-@dataclass
-class Trajectory:
-    """A simulated run; arrays have a batch axis ``B`` (1 for a single run).
+@dataclass(frozen=True)
+class Plan:
+    """A simulation's checked settings, as :func:`simulate` hands them to a step implementation.
 
     Attributes
     ----------
-    t : ndarray, shape (T,)
-        Time (s).
-    q, v, p, tau, q_ref : ndarray, shape (T, B, n)
-        Joint positions (rad or m), velocities, generalized momenta, applied torques
-        (N·m or N) and the reference ``q_d(t)``.
-    H : ndarray, shape (T, B)
-        Total Hamiltonian (J), with the plant's parameters.
-    H_local : ndarray, shape (T, B, n)
-        Per-body local Hamiltonians (J), summing to ``H``.
-    signals : dict of str → ndarray, shape (T, B, k)
-        The controller's internals (sliding surfaces, integral states, ...).
-    diverged : ndarray of bool, shape (B,)
-        Whether the run was stopped early (``status`` "diverged" or "singular"); a stopped
-        run is frozen at its last state and not recorded after it (NaN).
-    diverged_at : ndarray, shape (B,)
-        Time (s) of the first state the run did not reach, ``nan`` where it ran to the end.
-    message : str
-        What went wrong in any run (stops and unconverged steps), or ``""``.
-    status : ndarray of str, shape (B,)
-        Per run: ``"ok"``; ``"diverged"`` (a non-finite state or ``|q̇|`` past
-        ``max_velocity``); ``"singular"`` (the plant's mass matrix could not be solved);
-        ``"unconverged"`` (ran to the end, but an implicit step hit its iteration cap).
-    reason : ndarray of str, shape (B,)
-        Per run, why (e.g. ``"singular M at t = 0.002 s ..."``), ``""`` for ``"ok"``.
+    dt : float
+        Integration step (s).
+    steps : int
+        Number of steps (``t_final / dt``); the states recorded are ``0 .. steps``.
+    control_every, record_every : int
+        Control and record periods, in steps.
+    integrator, coords : str
+        As :func:`simulate`.
+    disturbance : callable or None
+    noise : ndarray, shape (2,)
+        Measurement noise standard deviations on ``q`` and ``q̇``.
+    saturation : ndarray, shape (n,), or None
+    seed : int
+    max_velocity : float
+    passive : bool
+    progress : bool or None
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    p: np.ndarray
-    tau: np.ndarray
-    q_ref: np.ndarray
-    H: np.ndarray
-    H_local: np.ndarray
-    signals: dict = field(default_factory=dict)
-    diverged: np.ndarray = None
-    diverged_at: np.ndarray = None
-    message: str = ""
-    status: np.ndarray = None
-    reason: np.ndarray = None
-    e: np.ndarray = None
-
-    @property
-    def error(self):
-        """Joint error ``q ⊖ q_d`` (T, B, nv): ``q - q_d`` on vector-space joints."""
-        return self.q - self.q_ref if self.e is None else self.e
-
-    def arrays(self):
-        """All arrays by name (signals prefixed ``signal_``)."""
-        out = {k: getattr(self, k) for k in ("t", "q", "v", "p", "tau", "q_ref", "H", "H_local",
-                                             "diverged", "diverged_at", "status", "reason")}
-        out.update({f"signal_{k}": x for k, x in self.signals.items()})
-        return out
-
-    def save(self, path):
-        """Write the run as ``.npz`` (all arrays) or ``.csv`` (one row per time and batch member).
-
-        Parameters
-        ----------
-        path : str or Path
-            Its suffix chooses the format.
-        """
-        path = Path(path)
-        if path.suffix == ".npz":
-            np.savez_compressed(path, message=self.message, **self.arrays())
-        elif path.suffix == ".csv":
-            T, B, n = self.q.shape
-            cols = {"t": np.repeat(self.t, B), "run": np.tile(np.arange(B), T)}
-            for name in ("q", "v", "p", "tau", "q_ref", "H_local"):
-                for j in range(n):
-                    cols[f"{name}{j + 1}"] = getattr(self, name)[:, :, j].ravel()
-            cols["H"] = self.H.ravel()
-            for name, x in self.signals.items():
-                for j in range(x.shape[-1]):
-                    cols[f"{name}{j + 1}"] = x[:, :, j].ravel()
-            np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
-                       header=",".join(cols), comments="")
-        else:
-            raise ValueError(f"path: expected a .npz or .csv file name, got {str(path)!r}")
+    dt: float
+    steps: int
+    control_every: int
+    record_every: int
+    integrator: str
+    coords: str
+    disturbance: object
+    noise: np.ndarray
+    saturation: object
+    seed: int
+    max_velocity: float
+    passive: bool
+    progress: object
 
 
 def _progress(steps, progress):
@@ -141,32 +97,11 @@ def _progress(steps, progress):
     return tqdm(range(steps), desc="simulate", unit="step", leave=False)
 
 
-def record_bytes(samples, B, n, nq=None):
-    """Memory (bytes) of a trajectory of ``samples`` times, ``B`` runs and ``n`` velocity coordinates.
-
-    Counts the recorded ``q, q̇, x, τ, q_d``, the momenta and local energies of the end of
-    the run and their temporaries (about ``2 nq + 6 n + 1`` doubles per sample and run,
-    ``8 n + 1`` when ``nq = n``; the controller's signals come on top).
-
-    Parameters
-    ----------
-    samples, B, n : int
-    nq : int, optional
-        Size of a configuration (default ``n``).
-
-    Returns
-    -------
-    int
-    """
-    nq = n if nq is None else nq
-    return 8 * samples * B * (2 * nq + 6 * n + 1)
-
-
 # ------------------------------------------------------------------------------ simulation
 def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=None,
              integrator="euler", coords="canonical", disturbance=None, noise_std=0.0,
              saturation=None, seed=0, max_velocity=1e3, record_every=None, record_dt=None,
-             progress=None, diagnose=True, passive=False):
+             progress=None, diagnose=True, passive=False, compiled=False, energies=True):
     """Simulate ``plant`` under ``controller`` from ``(q0, v0)``.
 
     Parameters
@@ -224,6 +159,18 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         Where runs diverge, run the first five of them again at ``dt / 10`` to tell whether the
         step is the cause, and say so in the warning and the runs' ``reason``
         (:mod:`motordyn.control._diagnose`; at most twice the time they diverged at).
+    compiled : bool, optional
+        Take the steps in the compiled closed loop (:mod:`motordyn.control.rollout`) where
+        :func:`motordyn.control.rollout.unsupported` finds nothing against it: explicit Euler in
+        canonical coordinates, controlled and recorded every step, a plant and a model on the
+        compiled GA backend over revolute or prismatic joints, a controller with a compiled law
+        (:attr:`~motordyn.control.controllers.Controller.compiled_law`) and a constant target,
+        no disturbance or a time-only one, ``passive=False``.  The trajectory is the Python
+        loop's to rounding, without the controller's ``signals``.  Elsewhere, and where a run's
+        plant mass matrix is refused, the Python loop runs.  Default ``False``: the Python loop.
+    energies : bool, optional
+        Compute ``H`` and ``H_local`` at every recorded state (default); ``False`` leaves them
+        NaN (read-only arrays) and saves that pass.
 
     Returns
     -------
@@ -239,17 +186,51 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
     if not (np.isfinite(t_final) and t_final > 0 and np.isfinite(dt) and 0 < dt <= t_final):
         raise ValueError(f"t_final, dt: expected 0 < dt <= t_final, got {t_final}, {dt}")
     (q, v), _ = plant.batch.validate(q0=q0, v0=np.zeros(plant.nv) if v0 is None else v0)
-    q_init, v_init = q.copy(), v.copy()
     q, v = np.array(q), np.array(v)
-    B, n, nq = q.shape[0], plant.nv, plant.nq
-    actuated = plant.actuated
-    every = multiple(control_dt, dt, "control_dt")
-    sat, noise = check_saturation(saturation, n), check_noise(noise_std)
     check_scalars(max_velocity, seed)
-    steps = int(round(t_final / dt))
-    rec = _Record(steps, record_every_steps(record_every, record_dt, dt), B, nq, n, dt)
-    rng = np.random.default_rng(seed)
-    noisy = bool(noise.any())
+    plan = Plan(dt=dt, steps=int(round(t_final / dt)), control_every=multiple(control_dt, dt, "control_dt"),
+                record_every=record_every_steps(record_every, record_dt, dt), integrator=integrator,
+                coords=coords, disturbance=disturbance, noise=check_noise(noise_std),
+                saturation=check_saturation(saturation, plant.nv), seed=seed, max_velocity=max_velocity,
+                passive=bool(passive), progress=progress)
+    done = None
+    if compiled:
+        from motordyn.control import rollout            # numba's, loaded only when asked for
+        if not rollout.unsupported(plant, controller, plan):
+            done = rollout.compiled_steps(plant, controller, q, v, plan)
+    rec, runs = python_steps(plant, controller, q, v, plan) if done is None else done
+    if diagnose and (runs.status == "diverged").any():
+        step_hints(simulate, plant, controller, q, v, runs, dt, t_final, dict(
+            control_dt=control_dt, integrator=integrator, coords=coords, disturbance=disturbance,
+            noise_std=noise_std, saturation=saturation, seed=seed, max_velocity=max_velocity, passive=passive))
+    traj = finish(plant, rec, coords == "canonical", runs, max_velocity, bool(energies))
+    if traj.diverged.any():
+        warnings.warn(runs.stop_message(max_velocity), SimulationDiverged, stacklevel=2)
+    if runs.slow_steps.any():
+        warnings.warn(runs.slow_message(), SymplecticNotConverged, stacklevel=2)
+    return traj
+
+
+def python_steps(plant, controller, q, v, plan):
+    """The Python step implementation: every step of the whole batch, by :mod:`motordyn.control._stepper`.
+
+    Parameters
+    ----------
+    plant, controller : Dynamics, Controller
+    q, v : ndarray, shape (B, nq), (B, nv)
+        The validated initial state (not modified).
+    plan : Plan
+
+    Returns
+    -------
+    Record, Runs
+    """
+    B, n, nq = q.shape[0], plant.nv, plant.nq
+    dt, steps, every, sat = plan.dt, plan.steps, plan.control_every, plan.saturation
+    actuated = plant.actuated
+    rec = Record(steps, plan.record_every, B, nq, n, dt)
+    rng = np.random.default_rng(plan.seed)
+    noise, noisy = plan.noise, bool(plan.noise.any())
 
     def measure(q, v):
         if not noisy:
@@ -258,13 +239,13 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         qm = q + dq if plant.cspace.euclidean else plant.batch.integrate(q, dq, 1.0)
         return qm, v + noise[1] * rng.standard_normal(v.shape)
 
-    stepper = Stepper(plant, integrator, coords, dt, disturbance, q.copy(),
-                      SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL, passive=bool(passive))
+    stepper = Stepper(plant, plan.integrator, plan.coords, dt, plan.disturbance, q.copy(),
+                      SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL, passive=plan.passive)
     x = stepper.initial(q, v)
     runs = Runs(B, SYMPLECTIC_MAX_ITER, SYMPLECTIC_TOL)
     live = slice(None)                       # the rows recorded: every row until one stops
     controller.reset(0.0, *measure(q, v), every * dt)
-    for i in _progress(steps + 1, progress):
+    for i in _progress(steps + 1, plan.progress):
         t = i * dt
         if i % every == 0:
             u = torques(controller(t, *measure(q, v)), B, n, actuated)
@@ -278,8 +259,8 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
         qn, xn, vn, slow = advance(stepper, t, q, x, u, runs)
         if slow is not None:
             runs.unconverged(slow, t)
-        if not np.abs(vn).max() <= max_velocity:                         # NaN compares False
-            runs.stop(runs.alive & ~(np.abs(vn).max(axis=1) <= max_velocity), t + dt, "diverged")
+        if not np.abs(vn).max() <= plan.max_velocity:                    # NaN compares False
+            runs.stop(runs.alive & ~(np.abs(vn).max(axis=1) <= plan.max_velocity), t + dt, "diverged")
         if not runs.alive.all():
             live = runs.alive.copy()
             if not live.any():
@@ -289,82 +270,4 @@ def simulate(plant, controller, q0, v0=None, *, t_final, dt=1e-3, control_dt=Non
             keep = live[:, None]             # stopped runs stay frozen at their last finite state
             qn, xn, vn = np.where(keep, qn, q), np.where(keep, xn, x), np.where(keep, vn, v)
         q, x, v = qn, xn, vn
-    if diagnose and (runs.status == "diverged").any():
-        step_hints(simulate, plant, controller, q_init, v_init, runs, dt, t_final, dict(
-            control_dt=control_dt, integrator=integrator, coords=coords, disturbance=disturbance,
-            noise_std=noise_std, saturation=saturation, seed=seed, max_velocity=max_velocity, passive=passive))
-    traj = _finish(plant, rec, coords == "canonical", runs, max_velocity)
-    if traj.diverged.any():
-        warnings.warn(runs.stop_message(max_velocity), SimulationDiverged, stacklevel=2)
-    if runs.slow_steps.any():
-        warnings.warn(runs.slow_message(), SymplecticNotConverged, stacklevel=2)
-    return traj
-
-
-class _Record:
-    """The recorded samples: every ``every``-th step, and the last one.
-
-    The buffers start NaN (a stopped run is not recorded after it stops); ``blank=False``
-    leaves them uninitialized, for a caller that writes every sample it keeps.
-    """
-
-    def __init__(self, steps, every, B, nq, n, dt, blank=True):
-        self.steps, self.every, self.dt, self.index = steps, every, dt, []
-        samples = steps // every + 1 + (steps % every != 0)
-        need = record_bytes(samples, B, n, nq)
-        if need > MAX_RECORD_BYTES:
-            step = -(-need // MAX_RECORD_BYTES) * every
-            while record_bytes(steps // step + 2, B, n, nq) > MAX_RECORD_BYTES:
-                step += every
-            raise ValueError(
-                f"record_every, record_dt: recording {samples} samples ({steps} steps) of {B} run(s) x {n} "
-                f"joint(s) would take {need / 2**30:.3g} GiB, more than the limit of "
-                f"{MAX_RECORD_BYTES / 2**30:.3g} GiB (motordyn.control.simulate.MAX_RECORD_BYTES): "
-                f"record every {step} steps (record_dt = {step * dt:g} s) or more, or shorten the run")
-        make = partial(np.full, fill_value=np.nan) if blank else np.empty
-        self.Q, self.R = (make((samples, B, nq)) for _ in range(2))
-        self.V, self.X, self.U = (make((samples, B, n)) for _ in range(3))
-        self.S = {}
-
-    def wants(self, i):
-        return i % self.every == 0 or i == self.steps
-
-    def add(self, i, q, v, x, u, ref, sig, live):
-        k = len(self.index)
-        self.index.append(i)
-        self.Q[k, live], self.V[k, live], self.X[k, live], self.U[k, live] = q[live], v[live], x[live], u[live]
-        self.R[k] = ref
-        for name, s in sig.items():
-            if name not in self.S:
-                self.S[name] = np.full((len(self.Q), len(q), s.shape[1]), np.nan)
-            self.S[name][k, live] = s[live]
-
-
-def _finish(plant, rec, canonical, runs, max_velocity, energies=True):
-    """Energies (and momenta, unless integrated) of the whole run in one batch call.
-
-    ``energies=False``: ``H`` and ``H_local`` are read-only NaN arrays (broadcast views, no memory).
-    """
-    k = len(rec.index)
-    Q, V, U, R = rec.Q[:k], rec.V[:k], rec.U[:k], rec.R[:k]
-    T, B, n = V.shape
-    qs, vs = Q.reshape(T * B, -1), V.reshape(-1, n)
-    P = rec.X[:k] if canonical else finite_rows(plant.batch.momenta, qs, vs).reshape(T, B, n)
-    body_energies = plant.batch.body_energies
-    if energies:
-        HL = finite_rows(lambda q, v: sum(body_energies(q, v)), qs, vs, plant.n_bodies).reshape(T, B, -1)
-        H = HL.sum(-1)
-    else:
-        HL = np.broadcast_to(np.nan, (T, B, plant.n_bodies))
-        H = HL[..., 0]
-    err = (Q - R) if plant.cspace.euclidean else finite_rows(
-        lambda q, r: plant.batch.difference(r, q), qs, R.reshape(T * B, -1), n).reshape(T, B, n)
-    status, reason = runs.finish()
-    diverged = np.isfinite(runs.stopped_at)
-    msg = "; ".join(m for m, on in ((runs.stop_message(max_velocity), diverged.any()),
-                                    (runs.slow_message(), runs.slow_steps.any())) if on)
-    return Trajectory(t=rec.dt * np.asarray(rec.index, dtype=float), q=Q, v=V, p=P, tau=U, q_ref=R,
-                      H=H, H_local=HL, e=err, signals={name: s[:k] for name, s in rec.S.items()},
-                      diverged=diverged, diverged_at=runs.stopped_at, message=msg,
-                      status=status, reason=reason)
-
+    return rec, runs

@@ -146,6 +146,7 @@ def read_bodies(path):
             _body(doc, el, 0, np.eye(4), None, bodies, names, 1, True)
     _unnamed(bodies, names)
     _bounds(doc, bodies)
+    _moving_mass(doc, bodies)
     return bodies, _couplings(doc, bodies), gravity, doc
 
 
@@ -247,6 +248,8 @@ def _inertia(doc, el, where, childclass, b, static):
     """
     mode = doc.compiler.inertiafromgeom
     inertial = el.find("inertial")
+    if inertial is not None and mode != "true" or mode == "false":
+        _check_geoms(doc, el, where, childclass)          # unused for the inertia, still checked
     if inertial is not None and mode != "true":
         iw = where + "/inertial"
         b.mass = doc.floats(inertial, "mass", iw, 1)[0]
@@ -299,6 +302,44 @@ def _inertia(doc, el, where, childclass, b, static):
         d = ci - c
         I += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
     b.mass, b.ipos, b.inertia = m, c, I
+
+
+def _check_geoms(doc, el, where, childclass):
+    """The primitive geoms of a body whose inertia does not come from them, checked as MuJoCo
+    checks them (a size not positive, coinciding ``fromto`` points, a negative mass)."""
+    for k, g in enumerate(el.findall("geom")):
+        gname = g.get("name")
+        gw = f"{where}/geom '{gname}'" if gname else f"{where}/geom #{k} (unnamed)"
+        a = doc.attributes(g, gw, childclass)
+        if a.get("type", "sphere") in SHAPES and a.get("shellinertia", "false") != "true":
+            geom_inertia(doc, g, gw, a)
+
+
+#: MuJoCo's smallest mass and principal inertia of a moving body (``mjMINVAL``)
+MINVAL = 1e-15
+
+
+def _weighs(b, children):
+    """MuJoCo's rule on a body: its mass and principal inertias all at least :data:`MINVAL`, or a
+    child welded to it (no joint) that passes the rule."""
+    if not (np.isfinite(b.mass) and np.isfinite(b.inertia).all()):
+        return True                                    # refused later, by the builder, with its reason
+    if b.mass >= MINVAL and np.linalg.eigvalsh(b.inertia)[0] >= MINVAL:
+        return True
+    return any(not c.joints and _weighs(c, children) for c in children[id(b)])
+
+
+def _moving_mass(doc, bodies):
+    """Refuse a body with joints that weighs nothing by MuJoCo's rule (:func:`_weighs`), as MuJoCo does."""
+    children = {id(b): [] for b in bodies}
+    for b in bodies[1:]:
+        children[id(bodies[b.parent])].append(b)
+    for b in bodies[1:]:
+        if b.joints and not np.isnan(b.mass) and not _weighs(b, children):
+            doc.fail(None, f"body '{b.name}'", f"a moving body (joint '{b.joints[0].name}') whose mass {b.mass:g} "
+                     f"or principal inertia is below {MINVAL:g}, with no welded child body that weighs more: its "
+                     "motion is undefined (MuJoCo refuses it too: 'mass and inertia of moving bodies must be "
+                     "larger than mjMINVAL'); give it an <inertial> or a geom")
 
 
 def _bounds(doc, bodies):

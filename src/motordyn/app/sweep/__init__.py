@@ -137,7 +137,7 @@ def simulate_cell(robot, controller, scenario, seeds=50, t_final=5.0, dt=1e-3, s
     robot, controller, scenario, seeds, t_final, dt, seed
         As :func:`run_cell`.
     compiled : bool, optional
-        Run the compiled closed loop (:mod:`motordyn.control.rollout`, same results to
+        Take the steps in the compiled closed loop (``simulate(..., compiled=True)``, same results to
         rounding); ``False``: the Python loop of :func:`motordyn.control.simulate.simulate`,
         the reference.  Default: compiled when numba is installed.
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MAX_CONDITION", "SingularMassMatrixError", "cholesky_solve", "cholesky_factor", "singular_states",
+__all__ = ["MAX_CONDITION", "refused", "SingularMassMatrixError", "cholesky_solve", "cholesky_factor", "singular_states",
            "refuse", "diagonal_rule", "refused_any"]
 
 #: forward_dynamics / velocities refuse a mass matrix whose estimated condition number is larger
@@ -82,10 +82,35 @@ def cholesky_factor(M):
     return _factor(M)
 
 
-def diagonal_rule(lo, hi):
-    """The rule on the smallest and largest Cholesky diagonal entries: refused where True.
+def refused(lo, hi, max_condition=MAX_CONDITION):
+    """The rule on one state's smallest and largest Cholesky diagonal entries: True where refused.
 
-    ``lo`` not positive or not finite, or ``(hi / lo)² > MAX_CONDITION``.
+    Refused where ``lo`` is not positive (or NaN), or ``(hi / lo)² > max_condition`` (which
+    a NaN or infinite ratio fails too).  This is the rule; :func:`diagonal_rule` applies it to
+    arrays, and compiled code calls this function itself, jitted
+    (:mod:`motordyn.dynamics.ga.compiled.singular`).
+
+    Parameters
+    ----------
+    lo, hi : float
+    max_condition : float, optional
+        Default :data:`MAX_CONDITION`.
+
+    Returns
+    -------
+    bool
+    """
+    if not lo > 0:
+        return True
+    r = hi / lo
+    return not r * r <= max_condition
+
+
+def diagonal_rule(lo, hi):
+    """:func:`refused` on arrays of the smallest and largest Cholesky diagonal entries: refused where True.
+
+    ``lo`` not positive or not finite, or ``(hi / lo)² > MAX_CONDITION`` (``tests/test_solve.py``
+    checks it equals :func:`refused` state by state, edge values included).
 
     Parameters
     ----------
@@ -123,10 +148,7 @@ def refused_any(diag):
     if len(diag) > SMALL_BATCH:
         return bool(diagonal_rule(diag[:, 0], diag[:, 1]).any())
     for lo, hi in diag.tolist():
-        if not lo > 0:                          # (a hi that is NaN or inf fails the ratio)
-            return True
-        r = hi / lo
-        if not r * r <= MAX_CONDITION:
+        if refused(lo, hi):
             return True
     return False
 

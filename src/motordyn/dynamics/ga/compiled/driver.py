@@ -184,6 +184,19 @@ class FastGADynamics(GADynamics):
     _one_forward = _LeanHook("_one_forward")
 
     # ------------------------------------------------------------ calling the kernels
+    def kernel_robot(self):
+        """The robot as the compiled kernels take it, for compiled code built on them.
+
+        Returns
+        -------
+        Robot or None
+            The packed robot (:mod:`motordyn.dynamics.ga.compiled.kernels_robot`), or ``None``
+            where the kernels do not compute every joint's motor themselves (a joint type
+            they do not know: its motor comes from numpy at each call).  The compiled closed
+            loop (:mod:`motordyn.control.rollout`) takes it.
+        """
+        return None if self._numpy_motors else self._rb
+
     def _motors(self, q):
         """Joint motors ``F Q(q) F̃`` of the joints the kernels do not know, (B, k, 8)."""
         if not self._numpy_motors:

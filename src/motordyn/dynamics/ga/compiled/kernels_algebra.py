@@ -84,6 +84,11 @@ def _path(module):
     return py if py.is_file() else path / "__init__.py"
 
 
+#: plain-Python modules whose functions compiled code jits itself (the singular-M rule,
+#: :mod:`motordyn.dynamics.ga.compiled.singular`): followed as numba code
+_JITTED_PLAIN = {_path("motordyn.dynamics.contract.solve")}
+
+
 @functools.cache
 def numba_sources(module):
     """The files of ``module`` and of the modules of numba code (a file that imports :mod:`numba`)
@@ -94,7 +99,7 @@ def numba_sources(module):
         if path in seen or not path.is_file():
             continue
         tree = ast.parse(path.read_text())
-        if path != _path(module) and not _imports_numba(tree):
+        if path != _path(module) and not _imports_numba(tree) and path not in _JITTED_PLAIN:
             continue
         seen.add(path)
         for node in ast.walk(tree):

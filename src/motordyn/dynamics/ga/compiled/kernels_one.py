@@ -30,6 +30,7 @@ from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, mass_block, rnea_block
 from motordyn.dynamics.ga.compiled.kernels_simd_solve import forward_block
+from motordyn.dynamics.ga.compiled.singular import refused
 
 
 @njit(inline="always", **BLOCK_JIT)
@@ -108,11 +109,7 @@ def _drivers():
         n, diag = v.shape[0], np.empty((1, 2))
         forward_block(Q, np.empty((1, 0, 8)), v.reshape((1, n)), tau.reshape((1, n)), robot(pk), subtree_masses_of(pk), 0, 1,
                       out.reshape((1, n)), diag, 1)
-        lo, hi = diag[0, 0], diag[0, 1]              # the rule of solve.refused_any
-        if not lo > 0.0:
-            return np.nan
-        r = hi / lo
-        if not r * r <= max_condition:
+        if refused(diag[0, 0], diag[0, 1], max_condition):        # the singular-M rule
             return np.nan
         return total
 
