@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motordyn.model._mjcf_mesh import MESH_INERTIA, mesh_mass_properties, read_stl
+from motordyn.model._mjcf_mesh import MESH_FORMATS, MESH_INERTIA, mesh_mass_properties, read_mesh
 from motordyn.model._mjcf_rotations import z_to_matrix
 
 __all__ = ["geom_inertia", "SHAPES"]
@@ -122,16 +122,16 @@ def _mesh_geom(doc, el, where, attrs):
     ma = doc.attributes(asset, mw, None)
     mode = ma.get("inertia", "legacy")
     if mode not in MESH_INERTIA:
-        doc.fail(asset, mw, f"inertia={mode!r}: motordyn reads {', '.join(MESH_INERTIA)} mesh inertia "
-                 "(not the convex hull yet); give the body an <inertial>")
+        doc.fail(asset, mw, f"inertia={mode!r}: expected one of {', '.join(MESH_INERTIA)}")
     if asset.get("file") is None:
         doc.fail(asset, mw, "a mesh without a 'file' (vertices in the XML) is not read yet")
     folder = doc.compiler.meshdir or doc.compiler.assetdir or ""
     path = doc.path.parent / folder / asset.get("file")
-    if path.suffix.lower() != ".stl":
-        doc.fail(asset, mw, f"file {asset.get('file')!r}: motordyn reads STL meshes only; give the body an <inertial>")
+    if path.suffix.lower() not in MESH_FORMATS:
+        doc.fail(asset, mw, f"file {asset.get('file')!r}: motordyn reads {', '.join(MESH_FORMATS)} mesh files; "
+                 "give the body an <inertial>")
     try:
-        T = read_stl(path)
+        T = read_mesh(path)
     except OSError as e:
         doc.fail(asset, mw, f"cannot read the mesh file {path}: {e.strerror}")
     except ValueError as e:
@@ -142,7 +142,10 @@ def _mesh_geom(doc, el, where, attrs):
         from motordyn.model._mjcf_rotations import quat_matrix
         T = T @ quat_matrix(q / np.linalg.norm(q))               # each vertex by Rᵀ (MuJoCo's mulvecmatT)
     T = T * doc.floats(asset, "scale", mw, 3, (1.0, 1.0, 1.0), attrs=ma)
-    V, com, I_unit = mesh_mass_properties(T, mode)
+    try:
+        V, com, I_unit = mesh_mass_properties(T, mode)
+    except ValueError as e:                         # a convex hull without volume
+        doc.fail(asset, mw, str(e))
     if not V > 0:
         doc.fail(asset, mw, f"mesh volume {V:g} is not positive (MuJoCo refuses it too)")
     m = (doc.floats(el, "mass", where, 1, attrs=attrs)[0] if "mass" in attrs
