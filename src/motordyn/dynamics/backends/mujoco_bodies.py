@@ -97,7 +97,9 @@ class MujocoBodies:
                 mujoco.mju_quat2Mat(R, quat)
                 J[:3, :3] = R.reshape(3, 3)
                 J[:3, 3] = m.jnt_pos[j] - J[:3, :3] @ m.jnt_pos[j]
-            X = X @ np.linalg.inv(J)
+            R = J[:3, :3]
+            J[:3, :3], J[:3, 3] = R.T, -R.T @ J[:3, 3]       # the rigid motion's inverse, in closed form
+            X = X @ J
         return X
 
     def _placements(self, q):
