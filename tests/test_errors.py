@@ -318,7 +318,7 @@ def test_the_rule_is_one_function_numpy_and_compiled_alike():
     give the same verdict on every edge row."""
     from motordyn.dynamics.contract.solve import MAX_CONDITION, diagonal_rule, refused
     rows = np.array(RULE_ROWS)
-    verdicts = [refused(lo, hi) for lo, hi in RULE_ROWS]
+    verdicts = [refused(lo, hi, MAX_CONDITION) for lo, hi in RULE_ROWS]
     assert verdicts == diagonal_rule(rows[:, 0], rows[:, 1]).tolist()
     assert True in verdicts and False in verdicts
     pytest.importorskip("numba")

@@ -72,3 +72,23 @@ def test_reading_options_equal_to_the_models_own_are_accepted():
     model = read_urdf(resolve("ur5"))
     dyn = motordyn.load(model, floating_base=False, gravity=[0, 0, -9.81], mimic="couple", strict=True)
     assert dyn.nv == 6
+
+
+def test_each_reader_parses_once_then_the_shared_builder_builds(monkeypatch, tmp_path):
+    """A URDF, an MJCF file and a RobotDescription all reach motordyn.model.assembly.build once; a URDF's
+    links are each read once (one pass over the file)."""
+    from motordyn.model import _urdf_xml, assembly, builder, mjcf, urdf
+
+    built, read = [], []
+    real_build, real_inertial = assembly.build, _urdf_xml._Reader.inertial
+    for module in (urdf, mjcf, builder):
+        monkeypatch.setattr(module, "build", lambda d, m=module.__name__: built.append(m) or real_build(d))
+    monkeypatch.setattr(_urdf_xml._Reader, "inertial", lambda self, el, where: read.append(where) or
+                        real_inertial(self, el, where))
+    model = urdf.read_urdf(motordyn.resolve("ur5"))
+    assert built == ["motordyn.model.urdf"] and len(read) == len(set(read)) == len(model.frame_names)
+    (tmp_path / "m.xml").write_text('<mujoco><worldbody><body name="b"><joint name="j"/><geom size="0.1"/>'
+                                    '</body></worldbody></mujoco>')
+    mjcf.read_mjcf(tmp_path / "m.xml")
+    builder.double_spherical_pendulum().robot_model()
+    assert built == ["motordyn.model.urdf", "motordyn.model.mjcf", "motordyn.model.builder"]

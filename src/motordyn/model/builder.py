@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from motordyn import algebra as ga
+from motordyn.model.assembly import Row, TreeDescription, build
 from motordyn.model.joints import JOINT_TYPES
-from motordyn.model.robot_model import RobotModel
 from motordyn.model.urdf import rpy_matrix
 
 __all__ = ["RobotDescription", "Body", "double_spherical_pendulum"]
@@ -149,27 +149,22 @@ class RobotDescription:
         """
         order = self._depth_first()
         new = {old: k for k, old in enumerate(order)}
-        oM, joints, mass, com, Ic = [], [], [], [], []
+        rows = []
         for old in order:
             b = self.bodies[old]
-            oMp = np.eye(4) if b.parent < 0 else oM[new[b.parent]]
-            oMi = oMp @ b.placement
-            oM.append(oMi)
+            parent = -1 if b.parent < 0 else new[b.parent]
+            oMi = (np.eye(4) if parent < 0 else rows[parent].home) @ b.placement
             cls = JOINT_TYPES[b.kind]
-            joints.append(cls(b.axis) if cls.nq == 1 and cls.nv == 1 else cls())
             R = oMi[:3, :3]
-            mass.append(b.mass)
-            com.append(R @ b.com + oMi[:3, 3])
-            Ic.append(R @ b.inertia @ R.T)
-        return RobotModel(
-            name=self.name, source=f"<builder {self.name}>", body_names=tuple(self.bodies[o].name for o in order),
-            joints=tuple(joints), mimic=(None,) * len(order),
-            parent=np.array([-1 if self.bodies[o].parent < 0 else new[self.bodies[o].parent] for o in order],
-                            dtype=int),
-            frames=ga.from_matrix(np.array(oM).reshape(-1, 4, 4)), mass=np.array(mass),
-            com=np.array(com).reshape(-1, 3), inertia_com=np.array(Ic).reshape(-1, 3, 3),
-            gravity=np.asarray(gravity, dtype=float),
-            floating_base=any(b.kind == "floating" for b in self.bodies))
+            rows.append(Row(name=b.name, kind=b.kind, joint=cls(b.axis) if cls.nq == 1 and cls.nv == 1 else cls(),
+                            parent=parent, home=oMi,
+                            inertia=ga.inertia(b.mass, R @ b.com + oMi[:3, 3], R @ b.inertia @ R.T)))
+
+        def fail(where, why):
+            raise ValueError(f"RobotDescription {self.name!r}: {where}: {why}")
+
+        return build(TreeDescription(name=self.name, source=f"<builder {self.name}>", rows=rows, frames=None,
+                                     gravity=gravity, fail=fail))
 
     def _depth_first(self):
         children = {}

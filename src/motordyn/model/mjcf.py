@@ -8,8 +8,9 @@ with their frames, ``<inertial>`` or the geoms' inertia, their joints (hinge, sl
 :class:`~motordyn.model.robot_model.RobotModel` (``docs/conventions.md``, "MJCF").
 
 The reading is one pass: :func:`read_bodies` parses the file into a list of :class:`MJCFBody`
-(MuJoCo's bodies, in MuJoCo's order, with their compiled masses and inertias), and
-:func:`read_mjcf` builds the robot from that list.
+(MuJoCo's bodies, in MuJoCo's order, with their compiled masses and inertias), :func:`read_mjcf`
+walks that list into the rows of the shared builder, which makes the robot
+(:func:`motordyn.model.assembly.build`, as for a URDF).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.model._mjcf_bodies import MJCFBody, MJCFJoint, read_bodies
 from motordyn.model._mjcf_xml import MJCFError
+from motordyn.model.assembly import Row, TreeDescription, build
 from motordyn.model.frames import FrameTable
 from motordyn.model.joints import Continuous, Floating, Mimic, Prismatic, Revolute, Spherical
-from motordyn.model.robot_model import RobotModel
 
 __all__ = ["MJCFError", "MJCFBody", "MJCFJoint", "read_bodies", "read_mjcf", "is_mjcf"]
 
@@ -48,16 +49,6 @@ def is_mjcf(path):
     head = re.sub(rb"^\xef\xbb\xbf", b"", head)
     head = re.sub(rb"<\?.*?\?>|<!--.*?-->|<!DOCTYPE[^>]*>", b"", head, flags=re.S)
     return re.match(rb"\s*<mujoco[\s>/]", head) is not None
-
-
-class _Adapter:
-    """What :func:`motordyn.model.urdf._resolve_mimic` needs of a reader: the path and ``fail``."""
-
-    def __init__(self, path):
-        self.path = path
-
-    def fail(self, where, why):
-        raise MJCFError(f"{self.path}: {where}: {why}")
 
 
 def read_mjcf(path, *, gravity=None):
@@ -90,7 +81,7 @@ def read_mjcf(path, *, gravity=None):
     bodies, couplings, g, doc = read_bodies(path)
     if gravity is not None:
         g = np.asarray(gravity, dtype=float).reshape(3)
-    rows, own, N = [], {0: -1}, []                 # rows: (joint, parent row, world frame 4x4)
+    rows, own = [], {0: -1}
     for k, b in enumerate(bodies[1:], start=1):
         up = own[b.parent]
         frame = b.base
@@ -98,45 +89,29 @@ def read_mjcf(path, *, gravity=None):
             frame = frame @ j.motion(-j.ref)       # its frame at q = 0 (its line unmoved by its own -ref)
             H = frame.copy()
             H[:3, 3] = frame[:3, :3] @ j.pos + frame[:3, 3]
-            rows.append((j, up, H))
-            N.append(np.zeros((6, 6)))
+            rows.append(Row(name=j.name, kind=_KIND[j.kind], joint=_joint_object(j), parent=up, home=H,
+                            inertia=np.zeros((6, 6)), armature=j.armature, damping=j.damping,
+                            frictionloss=j.frictionloss))
             up = len(rows) - 1
         own[k] = up
         if up >= 0 and b.mass > 0:
             R = b.home[:3, :3]
-            N[up] = N[up] + ga.inertia(b.mass, R @ b.ipos + b.home[:3, 3], R @ b.inertia @ R.T)
-    for (j, _, H), n in zip(rows, N):            # huge finite numbers in the file can overflow here
-        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(n))):
-            raise MJCFError(f"{path}: joint '{j.name}': its placement or the inertia it carries is not finite "
-                            "(overflow from a huge number in the file)")
-    names = tuple(r[0].name for r in rows)
-    mim = {f: Mimic(l, mu, off) for f, l, off, mu in couplings}
-    mim = _resolve(path, rows, mim)
-    for nm, m in mim.items():
-        if m.leader not in names:
-            raise MJCFError(f"{path}: joint '{nm}': leader joint '{m.leader}' is not a joint of the tree")
-    home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
-    Ns = np.array(N).reshape(-1, 6, 6)
-    mass, com, inertia_com = ga.inertia_parts(Ns)
-    per_col = {key: np.concatenate([getattr(r[0], key) for r in rows] + [np.zeros(0)])
-               for key in ("armature", "damping", "frictionloss")}
-    frames = _frames(bodies, own, home)
-    return RobotModel(
-        name=doc.root.get("model", path.stem), source=str(path), body_names=names,
-        joints=tuple(_joint_object(r[0]) for r in rows), mimic=tuple(mim.get(nm) for nm in names),
-        parent=np.array([r[1] for r in rows], dtype=int), frames=ga.from_matrix(home),
-        mass=mass, com=com, inertia_com=inertia_com, gravity=g,
-        floating_base=any(r[0].kind == "free" for r in rows), named_frames=frames, **per_col)
+            rows[up].inertia = rows[up].inertia + ga.inertia(b.mass, R @ b.ipos + b.home[:3, 3], R @ b.inertia @ R.T)
+    for f, leader, offset, multiplier in couplings:
+        for r in rows:
+            if r.name == f:
+                r.mimic = Mimic(leader, multiplier, offset)
+    home = np.array([r.home for r in rows]).reshape(-1, 4, 4)
+
+    def fail(where, why):
+        doc.fail(None, where, why)
+
+    return build(TreeDescription(name=doc.root.get("model", path.stem), source=str(path), rows=rows,
+                                 frames=_frames(bodies, own, home), gravity=g, fail=fail))
 
 
-def _resolve(path, rows, mim):
-    """Coupling chains resolved to a leader with a coordinate (the URDF reader's rule)."""
-    from motordyn.model.urdf import _resolve_mimic
-
-    kind = {"hinge": "revolute", "slide": "prismatic", "ball": "spherical", "free": "floating"}
-    js = [dict(name=r[0].name, kind=kind[r[0].kind], mimic=mim.get(r[0].name)) for r in rows]
-    _resolve_mimic(_Adapter(path), js)
-    return {j["name"]: j["mimic"] for j in js if j["mimic"] is not None}
+#: MJCF joint types as the builder names them (a hinge's limits make it revolute or continuous)
+_KIND = {"hinge": "revolute", "slide": "prismatic", "ball": "spherical", "free": "floating"}
 
 
 def _joint_object(j):

@@ -1,7 +1,9 @@
 """URDF reader for the GA backend, independent of Pinocchio.
 
 Reads links (inertial origin, mass, inertia) and joints (revolute, continuous, prismatic,
-planar, floating, fixed: origin, axis, parent, child, limits, mimic) and builds a
+planar, floating, fixed: origin, axis, parent, child, limits, mimic) in one pass over the file,
+walks the tree in urdfdom's order, and hands it to the shared builder
+(:func:`motordyn.model.assembly.build`), which makes the
 :class:`~motordyn.model.robot_model.RobotModel`: a kinematic tree whose bodies are the moving
 links, with every link hanging from a fixed joint merged into its parent body.  Every link is
 kept as a named frame (:mod:`motordyn.model.frames`): its body, or the world, and its placement
@@ -20,6 +22,7 @@ import numpy as np
 
 from motordyn import algebra as ga
 from motordyn.model._urdf_xml import URDFError, _parse, _Reader, rpy_matrix
+from motordyn.model.assembly import Row, TreeDescription, build
 from motordyn.model.frames import from_links
 from motordyn.model.joints import JOINT_TYPES, Floating, Mimic
 from motordyn.model.notices import warn_model
@@ -84,7 +87,7 @@ def read_urdf(path, *, mimic="couple", gravity=(0.0, 0.0, -STANDARD_GRAVITY), fl
             rd.fail("<link>", "empty link name (urdfdom refuses it)")
         if name in links:
             rd.fail(f"link '{name}'", "duplicate link name")
-        links[name] = el
+        links[name] = rd.inertial(el, f"link '{name}'")          # (mass, centre, inertia), read once
     joints, child_of, names = [], {}, set()
     for el in root.findall("joint"):
         joints.append(_joint(rd, el, links, child_of, names))
@@ -103,10 +106,11 @@ def read_urdf(path, *, mimic="couple", gravity=(0.0, 0.0, -STANDARD_GRAVITY), fl
                       + ", ".join(f"joint '{j['name']}'" for j in mimics))
         for j in mimics:
             j["mimic"] = None
-    if mimic == "couple":
-        _resolve_mimic(rd, joints)
-    return _build(rd, root.get("name", path.stem), links, joints, roots[0], gravity,
-                  bool(floating_base), strict, tuple(j["name"] for j in mimics) if mimic == "independent" else ())
+    rows, frames = _walk(rd, links, joints, roots[0], bool(floating_base), strict)
+    return build(TreeDescription(
+        name=root.get("name", path.stem), source=str(path), rows=rows, frames=frames, gravity=gravity,
+        fail=rd.fail, kinds={j["name"]: j["kind"] for j in joints},
+        independent_mimic=tuple(j["name"] for j in mimics) if mimic == "independent" else ()))
 
 
 def _joint(rd, el, links, child_of, names):
@@ -175,45 +179,9 @@ def _check_joint_extras(rd, el, where):
     return 0.0, 0.0
 
 
-def _resolve_mimic(rd, joints):
-    """Resolve mimic chains to a leader with a coordinate: ``q = m q_L + o`` composed."""
-    by = {j["name"]: j for j in joints}
-    resolved = {}
-
-    def leader(j, seen):
-        m = j["mimic"]
-        if m is None:
-            return None
-        if j["name"] in resolved:
-            return resolved[j["name"]]
-        where = f"joint '{j['name']}'/mimic"
-        if m.leader not in by:           # urdfdom does not check it; Pinocchio's mimic=True fails
-            warn_model(f"{rd.path}: {where}: leader joint '{m.leader}' does not exist; "
-                          f"joint '{j['name']}' loaded as an independent joint")
-            j["mimic"] = None
-            return None
-        L = by[m.leader]
-        if L["name"] in seen:
-            rd.fail(where, f"mimic joints form a cycle ({' → '.join(seen + [L['name']])})")
-        if L["kind"] not in ("revolute", "continuous", "prismatic"):
-            rd.fail(where, f"leader joint '{m.leader}' is {L['kind']}: a mimic joint follows a "
-                    "revolute, continuous or prismatic joint")
-        if j["kind"] not in ("revolute", "continuous", "prismatic"):
-            rd.fail(where, f"a {j['kind']} joint cannot mimic another")
-        up = leader(L, seen + [L["name"]])
-        out = m if up is None else Mimic(up.leader, m.multiplier * up.multiplier,
-                                         m.multiplier * up.offset + m.offset)
-        resolved[j["name"]] = out
-        return out
-
-    for j in joints:
-        j["resolved"] = leader(j, [j["name"]])
-    for j in joints:
-        j["mimic"] = j.pop("resolved")
-
-
-def _build(rd, name, links, joints, root, gravity, floating_base, strict, independent):
-    """Depth-first walk from the root: world home frames, joints and merged inertias.
+def _walk(rd, links, joints, root, floating_base, strict):
+    """Depth-first walk from the root: the moving joints' rows (world home frames, merged
+    inertias) and the named frames, for :func:`motordyn.model.assembly.build`.
 
     The joint order is urdfdom's, hence Pinocchio's: urdfdom keeps a robot's joints in a
     ``std::map`` keyed by name, so each link's child joints (fixed ones included) come
@@ -242,7 +210,7 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
             body = len(rows) - 1
             body_link.append(link)
         visited.append((link, body, oMl))           # every link a named frame, on its body
-        m, c, Ic = rd.inertial(links[link], f"link '{link}'")
+        m, c, Ic = links[link]
         inertias.append((link, m, Ic, body))
         R = oMl[:3, :3]
         if not np.all(np.isfinite(oMl)):
@@ -259,25 +227,14 @@ def _build(rd, name, links, joints, root, gravity, floating_base, strict, indepe
     if unreached:
         rd.fail(f"link '{unreached[0]}'", "not reachable from the root (a cycle)")
     _check_inertias(rd, inertias, strict)
-    body_names = tuple(r[0]["name"] for r in rows)
-    mim = tuple(r[0]["mimic"] for r in rows)
-    for nm, m in zip(body_names, mim):
-        if m is not None and m.leader not in body_names:
-            rd.fail(f"joint '{nm}'/mimic", f"leader joint '{m.leader}' is not a moving joint of the tree")
+    out = []
+    for (j, parent, H), N in zip(rows, body_N):
+        joint = _joint_object(j)
+        out.append(Row(name=j["name"], kind=j["kind"], joint=joint, parent=parent, home=H, inertia=N,
+                       mimic=j["mimic"], damping=np.full(joint.nv, j["damping"]),
+                       frictionloss=np.full(joint.nv, j["friction"])))
     home = np.array([r[2] for r in rows]).reshape(-1, 4, 4)
-    N = np.array(body_N).reshape(-1, 6, 6)
-    mass, com, inertia_com = ga.inertia_parts(N)
-    objects = tuple(_joint_object(r[0]) for r in rows)
-    per_col = {key: np.concatenate([np.full(o.nv, r[0][src]) for o, r in zip(objects, rows)] + [np.zeros(0)])
-               for key, src in (("damping", "damping"), ("frictionloss", "friction"))}
-    return RobotModel(
-        name=name, source=str(rd.path), body_names=body_names,
-        joints=objects, mimic=mim, **per_col,
-        parent=np.array([r[1] for r in rows], dtype=int),
-        frames=ga.from_matrix(home),
-        mass=mass, com=com, inertia_com=inertia_com, gravity=np.asarray(gravity, dtype=float),
-        floating_base=any(r[0]["kind"] == "floating" for r in rows), independent_mimic=independent,
-        named_frames=from_links(visited, body_link, home))
+    return out, from_links(visited, body_link, home)
 
 
 def _joint_object(j):

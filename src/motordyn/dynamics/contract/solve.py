@@ -82,7 +82,7 @@ def cholesky_factor(M):
     return _factor(M)
 
 
-def refused(lo, hi, max_condition=MAX_CONDITION):
+def refused(lo, hi, max_condition):
     """The rule on one state's smallest and largest Cholesky diagonal entries: True where refused.
 
     Refused where ``lo`` is not positive (or NaN), or ``(hi / lo)² > max_condition`` (which
@@ -93,8 +93,8 @@ def refused(lo, hi, max_condition=MAX_CONDITION):
     Parameters
     ----------
     lo, hi : float
-    max_condition : float, optional
-        Default :data:`MAX_CONDITION`.
+    max_condition : float
+        The bound: :data:`MAX_CONDITION`, read by the caller at each call.
 
     Returns
     -------
@@ -147,8 +147,9 @@ def refused_any(diag):
     """
     if len(diag) > SMALL_BATCH:
         return bool(diagonal_rule(diag[:, 0], diag[:, 1]).any())
+    bound = MAX_CONDITION                       # read at each call (a test may lower it)
     for lo, hi in diag.tolist():
-        if refused(lo, hi):
+        if refused(lo, hi, bound):
             return True
     return False
 
