@@ -185,5 +185,4 @@ def resolve_mimic(fail, source, joints, kinds):
         resolved[name] = out
         return out
 
-    out = {name: leader(name, kind, [name]) for name, kind, _ in joints}
-    return out
+    return {name: leader(name, kind, [name]) for name, kind, _ in joints}

@@ -97,10 +97,10 @@ def read_mjcf(path, *, gravity=None):
         if up >= 0 and b.mass > 0:
             R = b.home[:3, :3]
             rows[up].inertia = rows[up].inertia + ga.inertia(b.mass, R @ b.ipos + b.home[:3, 3], R @ b.inertia @ R.T)
+    by_name = {r.name: r for r in rows}
     for f, leader, offset, multiplier in couplings:
-        for r in rows:
-            if r.name == f:
-                r.mimic = Mimic(leader, multiplier, offset)
+        if f in by_name:
+            by_name[f].mimic = Mimic(leader, multiplier, offset)
     home = np.array([r.home for r in rows]).reshape(-1, 4, 4)
 
     def fail(where, why):
