@@ -38,7 +38,8 @@ from motordyn.app.bench._measure import _Robot, _robot_specs, _states  # noqa: E
 from motordyn.dynamics.contract.base import Dynamics  # noqa: E402
 from motordyn.dynamics.ga.compiled.driver import FastGADynamics  # noqa: E402
 from motordyn.dynamics.ga.reference import GADynamics  # noqa: E402
-from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, ABA_MIN_DOF_NUMPY, articulated_accelerations  # noqa: E402
+from motordyn.dynamics.ga.aba import ABA_MIN_DOF_NUMPY, articulated_accelerations  # noqa: E402
+from motordyn.dynamics.ga.compiled.tuning import ABA_MIN_DOF_COMPILED  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 MIN_TIME = 0.02 if QUICK else 0.1

@@ -3,6 +3,8 @@
 import contextlib
 import io
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -27,6 +29,46 @@ def pytest_collection_modifyitems(config, items):
     for s in SLOW:
         if s in ids:
             ids[s].add_marker(pytest.mark.slow)
+
+
+#: a run of at least this many tests starts :data:`_COMPILER` (a whole or fast-set run, not one file)
+COMPILER_MIN_TESTS = 500
+#: the suite's second compiler: ``motordyn warmup``'s tasks in a process of their own (numba compiles
+#: on one core per process), so that the kernels compile on both cores of a cold cache instead
+#: of one; each test still compiles what it needs itself, or loads what this process cached
+#: first.  ``MOTORDYN_TEST_COMPILER=0`` turns it off.  It leaves when this process does.
+_COMPILER = """
+import os, sys, threading, time
+parent = int(sys.argv[1])
+def watch():
+    while os.getppid() == parent:
+        time.sleep(1)
+    os._exit(0)
+threading.Thread(target=watch, daemon=True).start()
+from motordyn.app.warmup import TASKS, warm_task
+for task in TASKS:
+    warm_task(task)
+"""
+_compiler = []
+
+
+def pytest_collection_finish(session):
+    """Start :data:`_COMPILER` beside a large run of tests whose kernels compile in the foreground."""
+    if (len(session.items) < COMPILER_MIN_TESTS or os.environ.get("MOTORDYN_TEST_COMPILER") == "0"
+            or os.environ.get("MOTORDYN_COMPILE") != "foreground"):
+        return
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return
+    _compiler.append(subprocess.Popen([sys.executable, "-c", _COMPILER, str(os.getpid())],
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    for proc in _compiler:
+        proc.kill()
+        proc.wait()
 
 
 @pytest.fixture(scope="session")

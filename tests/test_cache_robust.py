@@ -25,8 +25,10 @@ pytest.importorskip("numba")
 
 pytestmark = pytest.mark.slow
 
-#: one compiled term on a batch (one driver: the parallel ``rnea``), its result as hex floats,
-#: the class and message of every warning raised, and whether the compiled kernel served it
+#: one compiled term on a batch (one driver: the parallel ``momenta``, the quickest to compile: 16 s
+#: cold against 62 s for the parallel ``rnea``, benchmarks/bench_cold_start.py; the cache's
+#: handling is the same for every driver), its result as hex floats, the class and message of
+#: every warning raised, and whether the compiled kernel served it
 _RUN = """
 import json, warnings
 import numpy as np
@@ -35,9 +37,10 @@ import motordyn
 from motordyn.dynamics.ga.compiled import driver
 dyn = motordyn.load("ur5")
 q = dyn.random_configuration(seed=3, size=100)
+v = np.random.default_rng(3).standard_normal((100, dyn.nv))
 with warnings.catch_warnings(record=True) as w:
-    g = dyn.gravity(q)
-print(json.dumps({"g": [x.hex() for x in g.ravel()], "compiled": "rnea" not in driver._FAILED,
+    g = dyn.momenta(q, v)
+print(json.dumps({"g": [x.hex() for x in g.ravel()], "compiled": "momenta" not in driver._FAILED,
                   "warnings": [[type(x.message).__name__, str(x.message)] for x in w]}))
 """
 
@@ -76,7 +79,7 @@ def test_concurrent_cold_compiles_then_a_corrupt_entry_is_recompiled(tmp_path):
     repaired = _result(_start(cache))
     assert repaired["compiled"], "a corrupt entry must be recompiled, not replaced by the reference"
     assert [k for k, _ in repaired["warnings"]] == ["CacheRepairWarning"], repaired["warnings"]
-    assert "'rnea'" in repaired["warnings"][0][1] and str(cache) in repaired["warnings"][0][1]
+    assert "'momenta'" in repaired["warnings"][0][1] and str(cache) in repaired["warnings"][0][1]
     assert repaired["g"] == a["g"]
 
     again = _result(_start(cache))                                # the entry was rewritten

@@ -26,7 +26,7 @@ def names(module):
 
 def test_dependencies_follow_the_imports():
     simd = names(D + "kernels_simd")
-    assert simd == {"kernels_simd.py", "kernels_algebra.py", "kernels_robot.py", "kernels_stream.py"}
+    assert simd == {"kernels_simd.py", "kernels_algebra.py", "kernels_robot.py", "kernels_stream.py", "tuning.py"}
     assert names(D + "kernels_simd_solve") == simd | {"kernels_simd_solve.py"}
     deriv = names(D + "kernels_derivatives")
     assert {"kernels_derivatives.py", "kernels.py", "kernels_simd.py"} <= deriv
@@ -61,4 +61,8 @@ def test_an_edit_changes_the_digests_of_its_dependents_only(tmp_path):
                        "kernels_derivatives", "kernels_one"}
     f = root.joinpath(*KERNELS, "kernels_derivatives.py")
     f.write_text(f.read_text() + "\n# an edit\n")
-    assert {m for m in after if _tags(root)[m] != after[m]} == {"kernels_derivatives"}
+    last = _tags(root)
+    assert {m for m in after if last[m] != after[m]} == {"kernels_derivatives"}
+    f = root.joinpath(*KERNELS, "tuning.py")                  # the block width is compiled in: all
+    f.write_text(f.read_text() + "\n# an edit\n")
+    assert {m for m in last if _tags(root)[m] != last[m]} == set(last)

@@ -24,7 +24,7 @@ transformed from body to body: the articulated terms of a child simply add to it
 The derivation is in ``docs/theory.md`` (§7b).  The cost per state is O(n); the Cholesky
 route (``M`` by composite inertias, then a Cholesky solve) is O(n²) to build ``M`` and O(n³)
 to factor it, and wins on small robots: :data:`ABA_MIN_DOF_NUMPY` (this reference) and
-:data:`ABA_MIN_DOF_COMPILED` (the numba kernels, :mod:`motordyn.dynamics.ga.compiled.kernels_aba`) are the
+:data:`motordyn.dynamics.ga.compiled.tuning.ABA_MIN_DOF_COMPILED` (the numba kernels, :mod:`motordyn.dynamics.ga.compiled.kernels_aba`) are the
 ``nv`` from which ``forward_dynamics`` takes the ABA.  From the compiled threshold on, the
 compiled ``∂H/∂q``, ``q̇ = M⁻¹ p`` and ``velocities`` take ``M⁻¹ b`` from it too (the ABA at
 ``v = 0``, ``τ = b``, without gravity).
@@ -49,7 +49,7 @@ import numpy as np
 from motordyn import algebra as ga
 from motordyn.dynamics.contract.solve import _factor, diagonal_rule
 
-__all__ = ["ABA_MIN_DOF_NUMPY", "ABA_MIN_DOF_COMPILED", "aba_applies", "articulated_accelerations",
+__all__ = ["ABA_MIN_DOF_NUMPY", "aba_applies", "articulated_accelerations",
            "aba_forward"]
 
 #: ``nv`` from which the numpy reference's forward_dynamics takes the ABA.  Measured on random
@@ -58,12 +58,6 @@ __all__ = ["ABA_MIN_DOF_NUMPY", "ABA_MIN_DOF_COMPILED", "aba_applies", "articula
 #: B = 100 within ±10 % up to n = 16 (0.91–1.14) and ahead from n = 32 (1.72; 2.0 at 64,
 #: 8–12 at 128–256): the crossover is n ≈ 32 at every batch size measured
 ABA_MIN_DOF_NUMPY = 32
-#: ``nv`` from which the compiled kernels' forward_dynamics take the ABA.  Measured on random
-#: revolute chains (benchmarks/bench_aba.py's chains, 1 thread, load average 0.9), against the
-#: batch-SIMD Cholesky route (:mod:`motordyn.dynamics.ga.compiled.kernels_simd_solve`): Cholesky/ABA 0.31 at
-#: n = 16, 0.54 at 32, 0.84 at 48, 0.93 at 52, 1.02 at 56, 1.22 at 60, 1.42 at 72, 3.6 at 128:
-#: the crossover is n ≈ 56 (it was 32 against the per-state Cholesky of before)
-ABA_MIN_DOF_COMPILED = 56
 
 
 def aba_applies(dyn, min_dof):

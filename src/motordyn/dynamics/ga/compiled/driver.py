@@ -29,25 +29,15 @@ from motordyn.dynamics.ga.compiled import kernels_simd_solve as KL
 from motordyn.dynamics.ga.compiled import kernels_whole_body as KW
 from motordyn.dynamics.ga.compiled.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.ga.compiled.kernel_cache import first_call
-from motordyn.dynamics.ga.compiled.kernels_stream import STREAM_BYTES
+from motordyn.dynamics.ga.compiled.tuning import (ABA_MIN_DOF_COMPILED, FRESH_PAGES_BYTES, PARALLEL_BATCH,  # noqa: F401
+                                                   STREAM_BYTES)
 from motordyn.dynamics.contract.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.contract.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga.reference import GADynamics
-from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, aba_applies
+from motordyn.dynamics.ga.aba import aba_applies
 
 __all__ = ["FastGADynamics", "KernelFallbackWarning"]
 
-#: batches at least this large use the prange-parallel drivers (on 2 cores, from 64 states
-#: they take about half the serial time; smaller batches gain little: benchmarks/README.md)
-PARALLEL_BATCH = 64
-
-
-#: a new array larger than this comes from fresh pages (glibc serves any allocation above 32 MiB
-#: by ``mmap``), which the OS zeroes at the first store to each; streamed stores save nothing there
-#: and the copy through scratch costs more (talos ``M``, 115 MB, 1 thread: 5.7 µs a state streamed,
-#: 4.1 written directly), so a new result above it is written directly.  A caller's ``out`` is
-#: memory already in use: streamed (2.4 against 3.0 µs a state)
-FRESH_PAGES_BYTES = 32 * 2 ** 20
 
 #: kernels that failed to compile in this process (the numpy reference serves them)
 _FAILED = {}

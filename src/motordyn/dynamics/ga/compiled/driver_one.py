@@ -114,7 +114,8 @@ def lean_call(dyn, hook):
     -------
     callable
     """
-    from motordyn.dynamics.ga.aba import ABA_MIN_DOF_COMPILED, aba_applies
+    from motordyn.dynamics.ga.aba import aba_applies
+    from motordyn.dynamics.ga.compiled.tuning import ABA_MIN_DOF_COMPILED
 
     if hook not in HOOKS:
         raise ValueError(f"hook: expected one of {sorted(HOOKS)}, got {hook!r}")

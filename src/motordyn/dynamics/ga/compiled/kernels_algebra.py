@@ -85,8 +85,9 @@ def _path(module):
 
 
 #: plain-Python modules whose functions compiled code jits itself (the singular-M rule,
-#: :mod:`motordyn.dynamics.ga.compiled.singular`): followed as numba code
-_JITTED_PLAIN = {_path("motordyn.dynamics.contract.solve")}
+#: :mod:`motordyn.dynamics.ga.compiled.singular`) or whose constants it compiles in (the block
+#: width, :mod:`motordyn.dynamics.ga.compiled.tuning`): followed as numba code
+_JITTED_PLAIN = {_path("motordyn.dynamics.contract.solve"), _path("motordyn.dynamics.ga.compiled.tuning")}
 
 
 @functools.cache

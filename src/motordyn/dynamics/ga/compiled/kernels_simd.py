@@ -23,6 +23,7 @@ from motordyn.dynamics.ga.compiled.kernels_algebra import (BALL, FLOAT, JIT, MOT
                                                            group_motor, sincos)
 from motordyn.dynamics.ga.compiled.kernels_robot import robot
 from motordyn.dynamics.ga.compiled.kernels_stream import stream_copy
+from motordyn.dynamics.ga.compiled.tuning import WIDTH
 
 #: compile options of the block drivers (:mod:`motordyn.dynamics.ga.compiled.kernels` compiles them so; the
 #: inlined functions below take the flags of the driver they are inlined into): strict IEEE
@@ -31,14 +32,6 @@ from motordyn.dynamics.ga.compiled.kernels_stream import stream_copy
 #: (chunked and whole batches agree to the bit)
 JIT = BLOCK_JIT = dict(JIT, fastmath=False)
 
-#: states per block (a multiple of the 8 doubles of an AVX-512 register).  The scratch of a
-#: block is ``W`` states wide, a compile-time constant of each driver: ``WIDTH`` in the batch
-#: drivers even for a shorter last block (with compile-time strides the compiler vectorizes
-#: about four times as many loops; sized by the block's own count of states, τ and C ran 1.6x
-#: slower; ``bench_batch_api.py --asm`` counts them), 1 in the one-state drivers (``*_one``:
-#: one state's scratch is then contiguous, not one cache line per entry; the same arithmetic,
-#: so the same bits)
-WIDTH = 16
 
 
 # ------------------------------------------------------------------ one lane of the algebra

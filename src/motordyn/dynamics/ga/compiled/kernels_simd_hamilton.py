@@ -9,7 +9,7 @@ kinematics pass, the leaves-first Cholesky factor of ``M`` (:mod:`motordyn.dynam
 ``ṗ_c - τ_c = P^c_j · [s_j, L_c] + N^c_j(Gr) · L_c``,
 
 reduced by the coupling ``G``.  Where ``forward_dynamics`` takes the ABA (no mimic coupling,
-``nv ≥`` :data:`~motordyn.dynamics.ga.aba.ABA_MIN_DOF_COMPILED`), ``q̇`` comes from it instead of
+``nv ≥`` :data:`~motordyn.dynamics.ga.compiled.tuning.ABA_MIN_DOF_COMPILED`), ``q̇`` comes from it instead of
 the O(n³) factor (``given``: the ABA's ``M⁻¹ τ`` at ``v = 0``, no gravity, ``τ = p``).  Tested
 equal to the numpy reference to 1e-12, and a state's bits do not depend on the batch around it
 (``tests/test_one_state.py``).

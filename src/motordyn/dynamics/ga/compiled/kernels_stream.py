@@ -24,9 +24,6 @@ from numba.extending import intrinsic
 
 from motordyn.dynamics.ga.compiled.kernels_algebra import JIT
 
-#: an output above this many bytes is streamed (:func:`stream_copy`); smaller ones are written
-#: directly, so that they stay in the cache for the caller
-STREAM_BYTES = 8 * 2 ** 20
 
 
 @intrinsic
