@@ -4,8 +4,9 @@
   on the batch (µs per state, 1 and 2 numba threads) against ``pin.computeRNEADerivatives`` /
   ``pin.computeABADerivatives`` called in a Python loop on ``pin.Model``/``pin.Data``;
 - one state: the GA public method on one state against one raw Pinocchio call;
-- scaling: GA ``∂τ/∂q`` (``inverse_dynamics_derivatives``) on random revolute chains
-  n = 8, 16, 32, 64, log-log slope.
+- scaling: GA ``∂τ`` (``inverse_dynamics_derivatives``) and ``∂q̈`` (``forward_dynamics_derivatives``),
+  and Pinocchio's ``computeABADerivatives`` loop, on random revolute chains n = 8, 16, 32, 64, 1 thread,
+  with the log-log slope of each in n.
 
 Best of ``--repeats`` per number; the ratios are from the same run.  Prints the numba thread
 counts and ``os.getloadavg()`` (other processes share the cores: state them with the ratios).
@@ -94,17 +95,24 @@ def batch_rows(name, B, repeats, threads):
 
 
 def slope(ns, B, repeats, tmp):
-    """GA ∂τ/∂q µs per state on random revolute chains, and the log-log slope in n."""
-    us = []
+    """µs per state on random revolute chains of GA ∂τ, GA ∂q̈ and Pinocchio's ∂q̈ loop, and the
+    log-log slope of each in n: ``{name: (us, slope)}``."""
+    us = {"GA ∂τ": [], "GA ∂q̈": [], "pin ∂q̈": []}
     for n in ns:
         path = write_random_urdf(Path(tmp) / f"chain{n}.urdf", np.random.default_rng([0, n]), n,
                                  joint_types=("revolute",), name=f"chain{n}")
-        ga = motordyn.load(str(path), "ga")
-        rng = np.random.default_rng(n)
-        q = ga.random_configuration(rng, B)
-        v, a = rng.uniform(-np.pi, np.pi, (2, B, ga.nv))
-        us.append(best(lambda: ga.inverse_dynamics_derivatives(q, v, a), repeats, B))
-    return us, float(np.polyfit(np.log(ns), np.log(us), 1)[0])
+        ga, pr = motordyn.load(str(path), "ga"), motordyn.load(str(path), "pinocchio")
+        (q, v, a, tau), (qp, vp, _, tp) = states(ga, pr, B, seed=n)
+        m, d = pr.model, pr.model.createData()
+
+        def pin_aba():
+            for x, y, z in zip(qp, vp, tp):
+                pin.computeABADerivatives(m, d, x, y, z)
+
+        us["GA ∂τ"].append(best(lambda: ga.inverse_dynamics_derivatives(q, v, a), repeats, B))
+        us["GA ∂q̈"].append(best(lambda: ga.forward_dynamics_derivatives(q, v, tau), repeats, B))
+        us["pin ∂q̈"].append(best(pin_aba, repeats, B))
+    return {k: (u, float(np.polyfit(np.log(ns), np.log(u), 1)[0])) for k, u in us.items()}
 
 
 def main(argv=None):
@@ -139,11 +147,12 @@ def main(argv=None):
               f"{r['one_pin_dqdd']:.1f} | {r['one_ga_dqdd'] / r['one_pin_dqdd']:.2f} |")
     numba.set_num_threads(1)
     with tempfile.TemporaryDirectory() as tmp:
-        us, k = slope(args.chains, args.chain_batch, args.repeats, tmp)
-    print(f"\n### Scaling: GA ∂τ/∂q on random revolute chains, B = {args.chain_batch}, 1 thread\n")
+        rows = slope(args.chains, args.chain_batch, args.repeats, tmp)
+    print(f"\n### Scaling on random revolute chains, B = {args.chain_batch}, 1 thread: µs per state\n")
     print("| n | " + " | ".join(map(str, args.chains)) + " | log-log slope |")
     print("|---" * (len(args.chains) + 2) + "|")
-    print("| µs/state | " + " | ".join(f"{u:.2f}" for u in us) + f" | {k:.2f} |")
+    for name, (us, k) in rows.items():
+        print(f"| {name} | " + " | ".join(f"{u:.2f}" for u in us) + f" | {k:.2f} |")
     print(f"\nload average after {tuple(round(x, 2) for x in os.getloadavg())}")
 
 
