@@ -29,8 +29,7 @@ from motordyn.dynamics.ga.compiled import kernels_simd_solve as KL
 from motordyn.dynamics.ga.compiled import kernels_whole_body as KW
 from motordyn.dynamics.ga.compiled.kernels_algebra import BALL, FLOAT, MOTOR, PLANAR, SLIDE, TURN
 from motordyn.dynamics.ga.compiled.kernel_cache import first_call
-from motordyn.dynamics.ga.compiled.tuning import (ABA_MIN_DOF_COMPILED, FRESH_PAGES_BYTES, PARALLEL_BATCH,  # noqa: F401
-                                                   STREAM_BYTES)
+from motordyn.dynamics.ga.compiled.tuning import ABA_MIN_DOF_COMPILED, FRESH_PAGES_BYTES, PARALLEL_BATCH, STREAM_BYTES
 from motordyn.dynamics.contract.solve import diagonal_rule, refuse, refused_any
 from motordyn.dynamics.contract.base import Dynamics, _chunked, writes_into
 from motordyn.dynamics.ga.reference import GADynamics

@@ -33,7 +33,6 @@ from motordyn.dynamics.ga.compiled.tuning import WIDTH
 JIT = BLOCK_JIT = dict(JIT, fastmath=False)
 
 
-
 # ------------------------------------------------------------------ one lane of the algebra
 @njit(inline="always", **JIT)
 def gp_at(A, B, out, w):
