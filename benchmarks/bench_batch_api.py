@@ -147,9 +147,10 @@ def peak_rss(op, n=1_000_000):
 
 
 def asm_counts():
-    """Double-precision arithmetic instructions in the serial drivers' assembly, by width.
+    """Double-precision arithmetic instructions in the block drivers' assembly, by width.
 
-    The drivers are compiled afresh (numba shows no assembly of cached code); counted are
+    The drivers are compiled afresh and serial (``prange`` as ``range``: numba shows no assembly
+    of cached code, and the parallel one's loop body is a separate function); counted are
     the lines of ``vadd/vsub/vmul/vfmadd…`` with ``pd`` (packed, by register: ``zmm`` 8
     doubles, ``ymm`` 4, ``xmm`` 2) and ``sd`` (one double).
     """
@@ -165,7 +166,7 @@ def asm_counts():
             "forward": (x[0], ga._motors(x[0]), x[1], x[2], ga._pk, np.empty((2, n)), np.empty((2, 2)))}
     out = {}
     for name, a in args.items():
-        fresh = njit(**BLOCK_JIT)(_DRIVERS[name][1].py_func)        # the serial block driver
+        fresh = njit(**BLOCK_JIT)(_DRIVERS[name][2].py_func)        # the block driver, compiled serial
         fresh(*a)
         c = dict.fromkeys(("zmm", "ymm", "xmm", "sd"), 0)
         for line in fresh.inspect_asm(fresh.signatures[0]).splitlines():

@@ -1,9 +1,11 @@
 """Serial against prange-parallel numba drivers by batch size: the choice of ``PARALLEL_BATCH``.
 
-For each batch size, ``inverse_dynamics`` and ``hamiltonian_gradient`` (the two calls of a
-simulation step) through the public interface, timed on the serial drivers
-(``PARALLEL_BATCH`` above every batch) and on the parallel ones (``PARALLEL_BATCH = 1``),
-best of 5 repeats of 200 calls each, in µs per batch.
+For each batch size, ``momenta`` and ``inverse_dynamics_derivatives`` through the public
+interface (terms of the per-state modules, whose batch drivers come serial and parallel),
+timed on the serial drivers (``PARALLEL_BATCH`` above every batch) and on the parallel ones
+(``PARALLEL_BATCH = 1``), best of 5 repeats of 200 calls each, in µs per batch.  The block
+terms (τ, M, C, q̈, M⁻¹ b, ∂H) have one parallel batch driver, which compiles the threshold
+in (:mod:`motordyn.dynamics.ga.compiled.tuning`) and runs a smaller batch on one thread.
 
     python benchmarks/bench_drivers.py [--robots spherical_4dof_regularized ur5]
 """
@@ -34,8 +36,8 @@ for robot in args.robots:
         v = rng.uniform(-1, 1, (B, d.nv))
 
         def step():
-            d.inverse_dynamics(q, v, v)
-            d.hamiltonian_gradient(q, v)
+            d.momenta(q, v)
+            d.inverse_dynamics_derivatives(q, v, v)
         us = {}
         for driver, threshold in (("serial", 10 ** 12), ("parallel", 1)):
             fast_driver.PARALLEL_BATCH = threshold

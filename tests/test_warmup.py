@@ -12,20 +12,21 @@ from motordyn.app import warmup  # noqa: E402
 
 
 def test_every_driver_has_a_task():
-    drivers = set().union(*(m.SERIAL for m in MODULES))
-    one = {d for d in drivers if d.endswith("_one")}                 # the one-state variants
-    assert {d[:-4] for d in one} <= drivers and one.isdisjoint(set().union(*(m.PARALLEL for m in MODULES)))
-    assert (drivers - one) | {"rollout"} == set(warmup.TASKS)
+    batch = set().union(*(m.PARALLEL for m in MODULES))
+    one = set().union(*(m.SERIAL for m in MODULES)) - batch          # the one-state variants
+    assert all(d.endswith("_one") for d in one) and {d[:-4] for d in one} <= batch
+    assert batch | {"rollout"} == set(warmup.TASKS)
     assert len(warmup.TASKS) == len(set(warmup.TASKS))
 
 
-@pytest.mark.parametrize("task", ["momenta", "energies", "mass_matrix"])
-def test_a_task_compiles_its_serial_and_parallel_drivers(task):
+@pytest.mark.parametrize("task, compilations", [("momenta", 2), ("energies", 2), ("mass_matrix", 2)])
+def test_a_task_compiles_its_serial_and_parallel_drivers(task, compilations):
+    """Every compilation of the task's driver: serial and parallel (a per-state module), or the
+    one-state and the parallel one (a block module, compiled parallel only)."""
     warmup.warm_task(task)
-    m = next(m for m in MODULES if task in m.SERIAL)
-    assert m.SERIAL[task].signatures and m.PARALLEL[task].signatures
-    if task + "_one" in m.SERIAL:
-        assert m.SERIAL[task + "_one"].signatures
+    m = next(m for m in MODULES if task in m.PARALLEL)
+    kernels = [k for k in (m.SERIAL.get(task), m.SERIAL.get(task + "_one"), m.PARALLEL[task]) if k is not None]
+    assert len(kernels) == compilations and all(k.signatures for k in kernels)
 
 
 @pytest.mark.slow

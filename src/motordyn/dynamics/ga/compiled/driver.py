@@ -3,7 +3,7 @@
 :class:`FastGADynamics` replaces the numpy recursion's hot terms by numba kernels of the
 same recursion, for every joint type; the readable :class:`~motordyn.dynamics.ga.reference.GADynamics`
 stays the source of truth and the two are tested equal to 1e-12 relative.  Batches of at
-least ``PARALLEL_BATCH`` states run on all cores.  Inputs reach the kernels C-contiguous,
+least ``PARALLEL_BATCH`` states run on all cores, smaller ones on the caller's thread.  Inputs reach the kernels C-contiguous,
 writable and float64, so each driver compiles once.  If a kernel fails to compile, the
 numpy reference computes the term instead (one warning, :class:`KernelFallbackWarning`).
 """
@@ -75,10 +75,49 @@ def _canonical(x):
 _F64 = np.dtype(np.float64)
 #: the frame references as the kernels number them
 _REFERENCES = {"world": KW.WORLD, "local_world_aligned": KW.LOCAL_WORLD_ALIGNED, "local": KW.LOCAL}
-#: driver name → its (one-state, serial, parallel) compilations (the serial one where a driver
-#: has no ``*_one`` variant)
-_DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL[name]), m.SERIAL[name], m.PARALLEL[name])
-            for m in (K, KA, KD, KS, KH, KL, KW) for name in m.SERIAL if not name.endswith("_one")}
+#: driver name → its compilations for one state, for fewer than ``PARALLEL_BATCH`` states and for
+#: more: the ``*_one`` driver, else the serial one, for one state; the parallel one for every batch
+#: of a block module (compiled parallel only, :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.compiled`)
+_DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL.get(name, m.PARALLEL[name])), m.SERIAL.get(name, m.PARALLEL[name]),
+                   m.PARALLEL[name])
+            for m in (K, KA, KD, KS, KH, KL, KW) for name in m.PARALLEL}
+
+#: the block terms, whose batch driver is parallel only (a batch below ``PARALLEL_BATCH`` runs it on one thread)
+_PARALLEL_ONLY = frozenset(name for name, d in _DRIVERS.items() if d[1] is d[2])
+
+
+#: numba's threading layer's own calls that read and set the calling thread's thread count, once
+#: the layer runs (0.2 and 0.4 µs here, against 0.7 and 1.5 µs for ``numba.get_num_threads`` and
+#: ``numba.set_num_threads``, which check their argument and the layer first)
+_THREAD_CALLS = []
+
+
+def _thread_count_calls():
+    """The pair of :data:`_THREAD_CALLS`, or numba's public calls before the layer runs."""
+    if not _THREAD_CALLS:
+        import numba
+        from numba.np.ufunc import parallel
+        get, put = getattr(parallel, "_get_num_threads", None), getattr(parallel, "_set_num_threads", None)
+        if not (callable(get) and callable(put)):
+            return numba.get_num_threads, numba.set_num_threads
+        _THREAD_CALLS[:] = get, put
+    return _THREAD_CALLS
+
+
+def _on_one_thread(entry, args):
+    """``entry(*args)`` with the calling thread's numba thread count at one for the call.
+
+    A batch smaller than ``PARALLEL_BATCH`` on a block term's driver (compiled parallel only,
+    :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.compiled`) runs on the calling thread, as
+    a serial driver would: a worker of a process pool does not wait on threads of its own.
+    """
+    get, put = _thread_count_calls()
+    n = get()
+    put(1)
+    try:
+        entry(*args)
+    finally:
+        put(n)
 
 
 def _robot(model, col, Gc, Gr):
@@ -211,7 +250,10 @@ class FastGADynamics(GADynamics):
         args = (q, self._motors(q), *map(_canonical, inputs), self._pk if pk is None else pk, *outputs)
         entry = _READY.get(kernel)
         if entry is not None:
-            entry(*args)
+            if 1 < B < PARALLEL_BATCH and name in _PARALLEL_ONLY:
+                _on_one_thread(entry, args)
+            else:
+                entry(*args)
             return True
         if background.pending(kernel, args, (__name__, "_DRIVERS", name, _DRIVERS[name].index(kernel)), name):
             return False                              # compiling in the background: the reference

@@ -91,7 +91,7 @@ def packed_one(dyn):
     """
     from motordyn.dynamics.ga.compiled import kernels_one
 
-    return kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0], dyn._subtree_sum(dyn.model.mass[None])[0])
+    return kernels_one.packed_one(dyn._pk, dyn._inputs.quat[:, 0])
 
 
 def lean_call(dyn, hook):

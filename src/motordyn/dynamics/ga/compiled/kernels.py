@@ -11,11 +11,14 @@ velocities are ``v_c = G v`` with ``G`` one nonzero per row (``v_c = g_c v_{k_c}
 joints) and joint-space terms are reduced by it (``τ = Gᵀ τ_col``, ``M = Gᵀ M_col G``).
 The robot's constant arrays travel as one :class:`Robot` tuple (packed in two arrays for
 the drivers, :mod:`motordyn.dynamics.ga.compiled.kernels_robot`).  Every kernel is tested equal to the
-reference to 1e-12 relative.  Batch drivers come twice: serial (small batches, low latency)
-and ``prange``-parallel; those of ``τ``, ``M``, ``C``, ``q̈``, ``M⁻¹ b`` and Hamilton's equations run
-the recursion on blocks of states, vectorized across the batch (:mod:`motordyn.dynamics.ga.compiled.kernels_simd`,
-:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`, :mod:`~motordyn.dynamics.ga.compiled.kernels_simd_hamilton`),
-and have a one-state variant (``*_one``) whose scratch is one state wide.
+reference to 1e-12 relative.  The batch drivers here come twice: serial (small batches, low
+latency) and ``prange``-parallel, both loops over one compiled one-state kernel.  Those of ``τ``,
+``M``, ``C``, ``q̈``, ``M⁻¹ b`` and Hamilton's equations run the recursion on blocks of states,
+vectorized across the batch (:mod:`motordyn.dynamics.ga.compiled.kernels_simd`,
+:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`, :mod:`~motordyn.dynamics.ga.compiled.kernels_simd_hamilton`):
+one ``prange``-parallel driver a term, which runs a batch smaller than
+:data:`~motordyn.dynamics.ga.compiled.tuning.PARALLEL_BATCH` on the caller's thread, and a one-state
+driver (``*_one``) whose scratch is one state wide.
 """
 
 from __future__ import annotations

@@ -50,18 +50,23 @@ CACHE = _cache_works()
 JIT = dict(fastmath={"contract"}, error_model="numpy", nogil=True)
 
 
-def compiled(fns, module, flags=JIT):
+def compiled(fns, module, flags=JIT, serial=True):
     """Serial and ``prange``-parallel compilations of the batch drivers ``fns`` (name → Python
     function) of ``module``, cached on disk (:data:`CACHE`) under names that carry
     :func:`source_tag` of ``module`` (the one-state drivers, ``*_one``, serial only).
 
-    ``flags``: their numba options.  numba checks a cached function against its own file
-    only, and the functions a driver calls are compiled into it; the digest in its name makes an
+    ``flags``: their numba options.  ``serial=False``: the batch drivers are compiled
+    ``prange``-parallel only (``SERIAL`` then holds the one-state drivers alone): the block
+    modules' drivers inline their term's whole recursion, so a serial copy would compile it
+    again (:data:`~motordyn.dynamics.ga.compiled.tuning.PARALLEL_BATCH` says what it would buy).
+
+    numba checks a cached function against its own file only, and the functions a driver calls are compiled into it; the digest in its name makes an
     edit of any file it calls into miss the cache, and only those: an edit recompiles the
     drivers of the modules that depend on the edited file, no others.
     """
     tag = source_tag(module)
-    return ({k: njit(cache=CACHE, **flags)(renamed(f, "_" + tag)) for k, f in fns.items()},
+    return ({k: njit(cache=CACHE, **flags)(renamed(f, "_" + tag)) for k, f in fns.items()
+             if serial or k.endswith("_one")},
             {k: njit(parallel=True, cache=CACHE, **flags)(renamed(f, "_parallel_" + tag))
              for k, f in fns.items() if not k.endswith("_one")})
 

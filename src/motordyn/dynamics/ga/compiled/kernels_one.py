@@ -13,9 +13,9 @@ what :class:`motordyn.dynamics.contract.inputs.Validator` does for one state in 
 The robot comes packed as for every driver (:func:`motordyn.dynamics.ga.compiled.kernels_robot.pack`),
 its integer array followed by the starts of the quaternion blocks and their count
 (:func:`packed_one`): each array argument costs its unboxing, which on one state counts.
-Then it runs the one-lane block of :mod:`motordyn.dynamics.ga.compiled.kernels_simd` (or
-:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`), the same arithmetic as a batch's row, and
-returns the sum.  Where the sum is not finite, a quaternion is not unit or (``q̈``) the
+Then it calls the one-state driver of :mod:`motordyn.dynamics.ga.compiled.kernels_simd` (or
+:mod:`~motordyn.dynamics.ga.compiled.kernels_simd_solve`), the one-lane block that the general path runs
+on one state (compiled once for both), the same arithmetic as a batch's row, and returns the sum.  Where the sum is not finite, a quaternion is not unit or (``q̈``) the
 Cholesky rule of :mod:`motordyn.dynamics.contract.solve` refuses ``M``, it returns NaN without
 computing: the caller then takes the general path, whose validation names the argument
 and raises.
@@ -27,10 +27,14 @@ import numpy as np
 from numba import njit
 
 from motordyn.dynamics.ga.compiled.kernels_algebra import compiled
-from motordyn.dynamics.ga.compiled.kernels_robot import robot
-from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT, mass_block, rnea_block
-from motordyn.dynamics.ga.compiled.kernels_simd_solve import forward_block
+from motordyn.dynamics.ga.compiled import kernels_simd, kernels_simd_solve
+from motordyn.dynamics.ga.compiled.kernels_simd import BLOCK_JIT
 from motordyn.dynamics.ga.compiled.singular import refused
+
+#: the one-state drivers of the blocks, called (not inlined): their recursion is compiled once, for
+#: the general path's one-state calls and for these
+rnea_one, mass_matrix_one = kernels_simd.SERIAL["rnea_one"], kernels_simd.SERIAL["mass_matrix_one"]
+forward_one = kernels_simd_solve.SERIAL["forward_one"]
 
 
 @njit(inline="always", **BLOCK_JIT)
@@ -55,19 +59,10 @@ def unit_state(q, quat, tol, Q):
     return True
 
 
-def packed_one(pk, quat, mc):
-    """The packed robot ``pk`` with the quaternion starts ``quat`` and their count after its integers,
-    and the subtree masses ``mc`` after its floats (constant: made once, not at every call)."""
+def packed_one(pk, quat):
+    """The packed robot ``pk`` with the quaternion starts ``quat`` and their count after its integers."""
     ints, floats = pk
-    return (np.concatenate([ints, np.asarray(quat, dtype=np.int64), [len(quat)]]),
-            np.concatenate([floats, np.asarray(mc, dtype=np.float64)]))
-
-
-@njit(inline="always", **BLOCK_JIT)
-def subtree_masses_of(pk):
-    """The subtree masses at the end of ``pk[1]`` (:func:`packed_one`)."""
-    nb, rf = pk[0][0], pk[1]
-    return rf[rf.shape[0] - nb:]
+    return np.concatenate([ints, np.asarray(quat, dtype=np.int64), [len(quat)]]), floats
 
 
 @njit(inline="always", **BLOCK_JIT)
@@ -90,7 +85,7 @@ def _drivers():
         if not ok:
             return np.nan
         n = v.shape[0]
-        rnea_block(Q, np.empty((1, 0, 8)), v.reshape((1, n)), a.reshape((1, n)), robot(pk), 0, 1, out.reshape((1, n)), 1)
+        rnea_one(Q, np.empty((1, 0, 8)), v.reshape((1, n)), a.reshape((1, n)), pk, out.reshape((1, n)))
         return total
 
     def mass_state_one(q, pk, tol, out):
@@ -98,7 +93,7 @@ def _drivers():
         Q, ok = checked_state(q, pk, tol, total)
         if not ok:
             return np.nan
-        mass_block(Q, np.empty((1, 0, 8)), robot(pk), subtree_masses_of(pk), 0, 1, out.reshape((1,) + out.shape), False, 1)
+        mass_matrix_one(Q, np.empty((1, 0, 8)), pk, out.reshape((1,) + out.shape), False)
         return total
 
     def forward_state_one(q, v, tau, pk, tol, max_condition, out):
@@ -107,8 +102,7 @@ def _drivers():
         if not ok:
             return np.nan
         n, diag = v.shape[0], np.empty((1, 2))
-        forward_block(Q, np.empty((1, 0, 8)), v.reshape((1, n)), tau.reshape((1, n)), robot(pk), subtree_masses_of(pk), 0, 1,
-                      out.reshape((1, n)), diag, 1)
+        forward_one(Q, np.empty((1, 0, 8)), v.reshape((1, n)), tau.reshape((1, n)), pk, out.reshape((1, n)), diag)
         if refused(diag[0, 0], diag[0, 1], max_condition):        # the singular-M rule
             return np.nan
         return total

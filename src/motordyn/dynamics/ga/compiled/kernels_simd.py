@@ -551,5 +551,5 @@ def _drivers():
                 mass_matrix_one=mass_matrix_one, coriolis_one=coriolis_one)
 
 
-#: the compiled drivers, serial (with the one-state ``*_one``) and ``prange``-parallel
-SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT)
+#: the compiled drivers: the one-state ``*_one`` (``SERIAL``) and the ``prange``-parallel batch ones
+SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT, serial=False)

@@ -197,5 +197,5 @@ def _drivers():
     return dict(forward=forward, mass_solve=mass_solve, forward_one=forward_one, mass_solve_one=mass_solve_one)
 
 
-#: the compiled drivers, serial (with the one-state ``*_one``) and ``prange``-parallel
-SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT)
+#: the compiled drivers: the one-state ``*_one`` (``SERIAL``) and the ``prange``-parallel batch ones
+SERIAL, PARALLEL = compiled(_drivers(), __name__, BLOCK_JIT, serial=False)

@@ -26,8 +26,14 @@ __all__ = ["ABA_MIN_DOF_COMPILED", "FRESH_PAGES_BYTES", "PARALLEL_BATCH", "STREA
 #: so the same bits)
 WIDTH = 16
 
-#: batches at least this large use the prange-parallel drivers (on 2 cores, from 64 states
-#: they take about half the serial time; smaller batches gain little: benchmarks/README.md)
+#: batches at least this large run on all of numba's threads, smaller ones on the calling thread.
+#: The per-state modules' drivers come serial and parallel (on 2 cores, from 64 states the parallel
+#: ones take about half the serial time; smaller batches gain little: ``bench_drivers.py``).  The
+#: block terms (τ, M, C, q̈, M⁻¹ b, ∂H) have one batch driver, parallel, which a smaller batch runs
+#: with numba's thread count at one (``driver._on_one_thread``); against a serial copy of it (ur5,
+#: public calls, µs, least of three alternating runs): B = 2 τ 9.9 → 12.9, M 7.1 → 9.5; B = 8 τ
+#: 14.8 → 14.7, M 12.3 → 10.4; B = 32 τ 34.9 → 24.3 (the parallel driver's scratch is hoisted out of
+#: its loop over blocks; the serial copy allocated it at every block: benchmarks/README.md)
 PARALLEL_BATCH = 64
 
 #: an output above this many bytes is streamed past the caches
