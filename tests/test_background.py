@@ -22,8 +22,12 @@ from motordyn.dynamics.ga.compiled import background
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 
-# A process that loads ur5 and prints, as JSON: τ, M and q̈ of a seeded batch of 3 and of one
-# state, the warnings it saw, and the terms still compiling.
+#: the terms the child process computes: τ, M, q̈ and the momenta of a seeded batch of 3, τ of one state
+TERMS = {"tau": "dyn.inverse_dynamics(q, v, a)", "M": "dyn.mass_matrix(q)", "qdd": "dyn.forward_dynamics(q, v, a)",
+         "p": "dyn.momenta(q, v)", "tau1": "dyn.inverse_dynamics(q[0], v[0], a[0])"}
+# A process that loads ur5 and prints, as JSON: the terms named in its second argument (by
+# default τ, M and q̈ of the batch and τ of one state), the warnings it saw, and the terms still
+# compiling.
 CHILD = textwrap.dedent("""
     import json, sys, warnings
     import numpy as np
@@ -32,11 +36,10 @@ CHILD = textwrap.dedent("""
     dyn = motordyn.load("ur5")
     q = dyn.random_configuration(seed=0, size=3)
     v, a = np.random.default_rng(1).standard_normal((2, 3, dyn.nv))
+    terms = json.loads(sys.argv[2])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        out = {"tau": dyn.inverse_dynamics(q, v, a).tolist(), "M": dyn.mass_matrix(q).tolist(),
-               "qdd": dyn.forward_dynamics(q, v, a).tolist(),
-               "tau1": dyn.inverse_dynamics(q[0], v[0], a[0]).tolist()}
+        out = {k: eval(call).tolist() for k, call in terms.items()}
         if sys.argv[1] == "wait":
             out["waited"] = background.wait(timeout=900)
             out["tau1_after"] = dyn.inverse_dynamics(q[0], v[0], a[0]).tolist()
@@ -48,11 +51,11 @@ CHILD = textwrap.dedent("""
 """)
 
 
-def _run(cache, arg="once", timeout=900):
+def _run(cache, arg="once", terms=("tau", "M", "qdd", "tau1"), timeout=900):
     env = dict(os.environ, MOTORDYN_COMPILE="background", NUMBA_CACHE_DIR=str(cache),
                PYTHONPATH=os.pathsep.join([SRC, *filter(None, [os.environ.get("PYTHONPATH")])]))
-    r = subprocess.run([sys.executable, "-c", CHILD, arg], env=env, capture_output=True, text=True,
-                       timeout=timeout)
+    r = subprocess.run([sys.executable, "-c", CHILD, arg, json.dumps({k: TERMS[k] for k in terms})], env=env,
+                       capture_output=True, text=True, timeout=timeout)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.splitlines()[-1])
 
@@ -63,8 +66,8 @@ def _reference():
     dyn = motordyn.load("ur5", fast=False)
     q = dyn.random_configuration(seed=0, size=3)
     v, a = np.random.default_rng(1).standard_normal((2, 3, dyn.nv))
-    return {"tau": dyn.inverse_dynamics(q, v, a), "M": dyn.mass_matrix(q), "qdd": dyn.forward_dynamics(q, v, a),
-            "tau1": dyn.inverse_dynamics(q[0], v[0], a[0])}
+    scope = {"dyn": dyn, "q": q, "v": v, "a": a}
+    return {k: eval(call, scope) for k, call in TERMS.items()}
 
 
 def _folders(cache):
@@ -205,10 +208,11 @@ def test_the_compiler_leaves_when_another_holds_the_folder(tmp_path):
 @pytest.mark.slow
 def test_the_background_compiler_fills_the_cache_and_the_next_calls_run_compiled(tmp_path):
     """End to end on an empty cache: the first process is answered by the reference, waits for the
-    background compiler, then runs compiled; a second process finds every kernel ready: no warning."""
-    cache = tmp_path / "cache"
+    background compiler, then runs compiled; a second process finds every kernel ready: no warning.
+    Two of the quickest kernels to compile: a batch driver (the momenta) and the lean one-state τ."""
+    cache, terms = tmp_path / "cache", ("p", "tau1")
     ref = _reference()
-    first = _run(cache, "wait")
+    first = _run(cache, "wait", terms)
     assert first["waited"] is True and first["one_ready"] is True and first["compiling"] == []
     np.testing.assert_array_equal(np.array(first["tau1"]), ref["tau1"])
     np.testing.assert_allclose(np.array(first["tau1_after"]), ref["tau1"], rtol=1e-12,
@@ -217,8 +221,9 @@ def test_the_background_compiler_fills_the_cache_and_the_next_calls_run_compiled
     assert not list(folder.glob("motordyn-want-*")) and not list(folder.glob("motordyn-failed-*"))
     log = (folder / "motordyn-compile.log").read_text()
     assert log.count("rnea_state_one") == 1, log        # compiled once, by one compiler
-    second = _run(cache, "once")
+    assert log.count("momenta") == 1, log
+    second = _run(cache, "once", terms)
     assert second["warnings"] == [] and second["compiling"] == [], second
-    for k in ("tau", "M", "qdd", "tau1"):
+    for k in terms:
         np.testing.assert_allclose(np.array(second[k]), ref[k], rtol=1e-12, atol=1e-12 * np.abs(ref[k]).max(),
                                    err_msg=k)

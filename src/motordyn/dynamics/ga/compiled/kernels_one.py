@@ -93,7 +93,8 @@ def _drivers():
         Q, ok = checked_state(q, pk, tol, total)
         if not ok:
             return np.nan
-        mass_matrix_one(Q, np.empty((1, 0, 8)), pk, out.reshape((1,) + out.shape), False)
+        stream = out.size < 0                   # False, as a boolean: the literal False compiles a signature of its own
+        mass_matrix_one(Q, np.empty((1, 0, 8)), pk, out.reshape((1,) + out.shape), stream)
         return total
 
     def forward_state_one(q, v, tau, pk, tol, max_condition, out):
