@@ -119,7 +119,7 @@ def _warm_task(task):
     dyn = load(ROBOT)
     if not isinstance(dyn, FastGADynamics):
         raise RuntimeError("numba is not installed: there are no kernels to compile (pip install 'motordyn[fast]')")
-    for B in (1, 2, PARALLEL_BATCH):                   # the one-state, serial and parallel drivers
+    for B in (1, 2, PARALLEL_BATCH):                   # the one-state, small-batch and large-batch drivers
         _calls(dyn, task, B)()
     if task in LEAN:                                   # and the lean one-state call (driver_one.py)
         q1 = dyn.random_configuration(np.random.default_rng(0))

@@ -3,8 +3,8 @@
 :class:`FastGADynamics` replaces the numpy recursion's hot terms by numba kernels of the
 same recursion, for every joint type; the readable :class:`~motordyn.dynamics.ga.reference.GADynamics`
 stays the source of truth and the two are tested equal to 1e-12 relative.  Batches of at
-least ``PARALLEL_BATCH`` states run on all cores, smaller ones on the caller's thread.  Inputs reach the kernels C-contiguous,
-writable and float64, so each driver compiles once.  If a kernel fails to compile, the
+least ``PARALLEL_BATCH`` states run on all cores, smaller ones on the caller's thread.  Inputs
+reach the kernels C-contiguous, writable and float64, so each driver compiles once.  If a kernel fails to compile, the
 numpy reference computes the term instead (one warning, :class:`KernelFallbackWarning`).
 """
 
@@ -75,12 +75,17 @@ def _canonical(x):
 _F64 = np.dtype(np.float64)
 #: the frame references as the kernels number them
 _REFERENCES = {"world": KW.WORLD, "local_world_aligned": KW.LOCAL_WORLD_ALIGNED, "local": KW.LOCAL}
-#: driver name → its compilations for one state, for fewer than ``PARALLEL_BATCH`` states and for
-#: more: the ``*_one`` driver, else the serial one, for one state; the parallel one for every batch
-#: of a block module (compiled parallel only, :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.compiled`)
-_DRIVERS = {name: (m.SERIAL.get(name + "_one", m.SERIAL.get(name, m.PARALLEL[name])), m.SERIAL.get(name, m.PARALLEL[name]),
-                   m.PARALLEL[name])
-            for m in (K, KA, KD, KS, KH, KL, KW) for name in m.PARALLEL}
+def _compilations(m, name):
+    """Driver ``name`` of module ``m`` for one state, for fewer than ``PARALLEL_BATCH`` states and for
+    more: the ``*_one`` driver, else the small batches' one, for one state; for small batches the
+    serial driver, or the parallel one in a block module (compiled parallel only,
+    :func:`~motordyn.dynamics.ga.compiled.kernels_algebra.compiled`)."""
+    small = m.SERIAL.get(name, m.PARALLEL[name])
+    return m.SERIAL.get(name + "_one", small), small, m.PARALLEL[name]
+
+
+#: driver name → its (one-state, small-batch, large-batch) compilations (:func:`_compilations`)
+_DRIVERS = {name: _compilations(m, name) for m in (K, KA, KD, KS, KH, KL, KW) for name in m.PARALLEL}
 
 #: the block terms, whose batch driver is parallel only (a batch below ``PARALLEL_BATCH`` runs it on one thread)
 _PARALLEL_ONLY = frozenset(name for name, d in _DRIVERS.items() if d[1] is d[2])
